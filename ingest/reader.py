@@ -38,6 +38,7 @@ from mcap.records import Channel, Chunk, Header, Metadata, Schema
 
 from . import rules
 from . import schema as sch
+from .allocator import keep_freed_chunk_buffers
 from .chunkwalk import walk_records
 from .exceptions import RecordingError
 from .model import Installation
@@ -314,6 +315,8 @@ def _decompress(name: str, chunk: Chunk) -> bytes:
     if declared > MAX_CHUNK_UNCOMPRESSED_BYTES:
         raise RecordingError(name, rules.CHUNK_TOO_LARGE, f"{declared} bytes declared, limit {MAX_CHUNK_UNCOMPRESSED_BYTES}")
     compression = chunk.compression
+    if compression:
+        keep_freed_chunk_buffers()  # the next chunk's buffer reuses this one's pages
     try:
         if compression == "":
             data = chunk.data
