@@ -104,6 +104,86 @@ def extract_impacts(z_ms2: np.ndarray, y_ms2: np.ndarray, lo: np.ndarray, hi: np
     return Impacts(covered.copy(), index, impact_g, lateral_g, lateral_peak_g, clipped, contact)
 
 
+def extract_impacts_many(jobs: list, rate_hz: float, range_g: float) -> list[Impacts]:
+    """:func:`extract_impacts` of each job ``(z_ms2, y_ms2, lo, hi, covered)``, the
+    same numbers, through :func:`extract_impacts_joined` on the jobs' samples end
+    to end."""
+    if not jobs:
+        return []
+    if any(len(z) != len(y) for z, y, *_ in jobs):
+        return [extract_impacts(z, y, lo, hi, covered, rate_hz, range_g) for z, y, lo, hi, covered in jobs]
+    sizes = [len(job[0]) for job in jobs]
+    starts = np.cumsum([0] + sizes[:-1]).tolist()
+    z_all = np.concatenate([job[0] for job in jobs] + [np.zeros(1, dtype=np.float32)])
+    y_all = np.concatenate([job[1] for job in jobs] + [np.zeros(1, dtype=np.float32)])
+    return extract_impacts_joined(z_all, y_all, starts, sizes, [job[2:] for job in jobs], rate_hz, range_g)
+
+
+def extract_impacts_joined(z_all: np.ndarray, y_all: np.ndarray, starts: list[int], sizes: list[int], zones: list,
+                           rate_hz: float, range_g: float) -> list[Impacts]:
+    """:func:`extract_impacts` of several jobs in one set of array calls: job ``j``
+    is ``z_all[starts[j] : starts[j] + sizes[j]]`` (and ``y_all``) with zones
+    ``zones[j] = (lo, hi, covered)``; samples after the last job may be anything
+    finite. A passage has ~20 wheels, and per passage the ~40 array calls of
+    :func:`extract_impacts` cost more than their work.
+
+    Why the numbers are the same: a zone row is compared only where it lies
+    inside its own zone (``inside``; every covered zone lies inside its job), so
+    a longer common row length only adds masked columns (-1, below any |a_z|);
+    the lateral window starts no earlier than its job's first sample and repeats
+    the job's last sample past its end, as :func:`_gather` does for one job; and
+    the a_y range check of a job whose samples all stay below the range finds
+    nothing in its zones either.
+    """
+    counts = [len(zone[0]) for zone in zones]
+    lo = np.concatenate([zone[0] for zone in zones])
+    hi = np.concatenate([zone[1] for zone in zones])
+    covered = np.concatenate([zone[2] for zone in zones])
+    n = len(lo)
+    impact_g, lateral_g, lateral_peak_g = _nans(n), _nans(n), _nans(n)
+    index = np.empty(n, dtype=np.int64)
+    index.fill(-1)
+    clipped = np.zeros(n, dtype=bool)
+    ok = covered.nonzero()[0]
+    if len(ok):
+        base_ok = np.array(starts).repeat(counts)[ok]  # first sample of each covered wheel's job
+        lo_ok, hi_ok = lo[ok] + base_ok, hi[ok] + base_ok
+        width = hi_ok - lo_ok
+        length = int(np.maximum.reduce(width)) + 1
+        inside = np.arange(length)[None, :] <= width[:, None]
+        abs_z = np.where(inside, np.abs(_gather(z_all, lo_ok, length)), -1.0)
+        k = abs_z.argmax(axis=1)
+        at = lo_ok + k
+        index[ok] = at - base_ok
+        rows = np.arange(len(ok))
+        impact_g[ok] = abs_z[rows, k] / G0_M_PER_S2
+        lateral_g[ok] = y_all[at] / G0_M_PER_S2
+        limit = np.float32(range_g * G0_M_PER_S2) * np.float32(1 - 1e-6)
+        clipped_z = np.logical_or.reduce(abs_z >= limit, axis=1)
+        y_jobs = y_all[: starts[-1] + sizes[-1]]
+        if max(float(np.maximum.reduce(y_jobs)), -float(np.minimum.reduce(y_jobs))) >= limit:
+            abs_y = np.abs(_gather(y_all, lo_ok, length))
+            clipped[ok] = clipped_z | np.logical_or.reduce((abs_y >= limit) & inside, axis=1)
+        else:
+            clipped[ok] = clipped_z
+        half = max(1, int(round(LATERAL_WINDOW_S * rate_hz)))
+        win_lo = np.maximum(at - half, base_ok)
+        last = (base_ok + np.array(sizes).repeat(counts)[ok] - 1)[:, None]
+        y_win = y_all[np.minimum(win_lo[:, None] + np.arange(2 * half + 1)[None, :], last)]
+        j = np.abs(y_win).argmax(axis=1)
+        lateral_peak_g[ok] = y_win[rows, j] / G0_M_PER_S2
+    code = np.where(np.abs(lateral_peak_g) < np.abs(impact_g), 0, np.where(lateral_peak_g > 0, 1, 2))
+    contact = _CONTACT_OR_NONE[np.where(covered, code, 3)].tolist()
+    out = []
+    a = 0
+    for c in counts:
+        b = a + c
+        out.append(Impacts(covered[a:b].copy(), index[a:b], impact_g[a:b], lateral_g[a:b], lateral_peak_g[a:b],
+                           clipped[a:b], contact[a:b]))
+        a = b
+    return out
+
+
 def contact_class(impact_g: float, lateral_peak_g: float) -> str:
     """Seed 000 section 3.2, Figure 13: a regular contact is dominated by the
     vertical response; a flange contact by the lateral one, positive for the

@@ -17,7 +17,7 @@ import numpy as np
 from . import schema as sch
 from .aligned import DEFAULT_WINDOW_S as ALIGNED_WINDOW_S
 from .aligned import AlignedHistories, align
-from .impacts import CROSSING_ZONE_M, LATERAL_WINDOW_S, _nans, extract_impacts, zone_windows
+from .impacts import CROSSING_ZONE_M, LATERAL_WINDOW_S, _nans, extract_impacts_joined, zone_windows
 from .kinematics import MIN_SPEED_KMH, WheelKinematics, axle_spacings_m, pair_wheels
 from .model import Installation, Passage, RecordingResult, wheels_from_rows
 from .pulses import PulseDetector
@@ -31,6 +31,11 @@ PASSAGE_GAP_S = 4.0
 PASSAGE_GAP_M = 30.0
 #: Upper bound on that pause (s): a train standing still over the sensors is split.
 MAX_PASSAGE_GAP_S = 30.0
+#: Passages whose impacts are computed together (their acceleration windows are
+#: copies of ~2 x 20 000 samples each, so this holds ~3 MB at most).
+STAGED_PASSAGES = 16
+#: Samples per field the staging buffers start with (grown when a batch needs more).
+STAGE_SAMPLES = 1 << 19
 
 
 def validate_file(path) -> Installation:
@@ -107,12 +112,13 @@ class _Segment:
         self.first_index.append(self.n)
         self.n += arrays[0].size
 
-    def take(self, k: int, start: int, stop: int) -> np.ndarray:
+    def take(self, k: int, start: int, stop: int, out: np.ndarray | None = None) -> np.ndarray:
         """Samples ``[start, stop)`` of field ``k`` (indices from the first kept
-        sample) as one 1-D array, copying only the chunks that overlap."""
+        sample) as one 1-D array (``out`` when given), copying only the chunks that overlap."""
         base = self.first_index[0] if self.first_index else 0
         start, stop = start + base, stop + base
-        out = np.empty(max(0, stop - start), dtype=np.float32)
+        if out is None:
+            out = np.empty(max(0, stop - start), dtype=np.float32)
         for first, arrays in zip(self.first_index, self.arrays):
             part = arrays[k]
             size = part.size
@@ -205,6 +211,11 @@ class StreamProcessor:
         self.last_pulse_s: float | None = None
         self.pending: list[_PendingPassage] = []
         self.passages: list[Passage] = []
+        self.staged: list = []  # passages whose acceleration is copied, impacts not yet computed
+        self.next_passage_index = 0
+        # their acceleration (z, y), end to end; reused batch after batch (fresh memory costs page faults)
+        self.stage_z = self.stage_y = np.zeros(0, dtype=np.float32)  # allocated at the first passage
+        self.stage_used = 0
 
     # -- time helpers -------------------------------------------------------------
     def _s(self, ns: int) -> float:
@@ -382,15 +393,11 @@ class StreamProcessor:
         self.acc_segments = kept
 
     def _finish_passage(self, p: _PendingPassage) -> None:
-        inst = self.inst
-        kin = p.kin
-        n = len(kin)
-        impact_g, lateral_g, impact_t = _nans(n), _nans(n), _nans(n)
-        clipped = np.zeros(n, dtype=bool)
-        contact: list = [None] * n
-        aligned_parts = []
-        passage_index = len(self.passages)
+        """Copy the acceleration the passage's wheels need into the staging buffers
+        (then the blocks may be trimmed) and stage the passage; its impacts are
+        computed with those of the next few (:meth:`_finish_staged`)."""
         margin = int(np.ceil(max(sum(ALIGNED_WINDOW_S), 2 * LATERAL_WINDOW_S) * self.rate)) + 2
+        spans = []  # per acceleration segment holding some of the zones
         for seg in self.acc_segments:
             if not seg.arrays:
                 continue
@@ -404,9 +411,51 @@ class StreamProcessor:
             # copy only the stretch the wheels' zones need, with room for the windows around impacts
             r0 = max(0, int(np.minimum.reduce(lo[covered])) - margin)
             r1 = min(n_kept, int(np.maximum.reduce(hi[covered])) + margin + 1)
-            y = seg.take(0, r0, r1)
-            z = seg.take(1, r0, r1)
-            imp = extract_impacts(z, y, lo - r0, hi - r0, covered, self.rate, inst.accelerometer_range_g)
+            spans.append((seg, start_s, r0, r1, lo - r0, hi - r0, covered))
+        need = sum(r1 - r0 for _, _, r0, r1, *_ in spans)
+        # the zone rows of the last job may run past its end: room for the longest zone after it
+        slack = int(np.ceil((CROSSING_ZONE_M[1] - CROSSING_ZONE_M[0]) / (MIN_SPEED_KMH / 3.6) * self.rate)) + 2
+        if self.stage_used + need + slack > len(self.stage_z):
+            self._finish_staged()
+            if need + slack > len(self.stage_z):
+                self.stage_z = np.zeros(max(2 * len(self.stage_z), STAGE_SAMPLES, need + slack), dtype=np.float32)
+                self.stage_y = np.zeros(len(self.stage_z), dtype=np.float32)
+        jobs = []
+        for seg, start_s, r0, r1, lo, hi, covered in spans:
+            at, size = self.stage_used, r1 - r0
+            z = seg.take(1, r0, r1, out=self.stage_z[at : at + size])
+            y = seg.take(0, r0, r1, out=self.stage_y[at : at + size])
+            jobs.append((start_s, r0, at, z, y, lo, hi, covered))
+            self.stage_used += size
+        self.staged.append((p, self.next_passage_index, jobs))
+        self.next_passage_index += 1
+        if len(self.staged) >= STAGED_PASSAGES:
+            self._finish_staged()
+
+    def _finish_staged(self) -> None:
+        """Impacts of every staged passage in one set of array calls, then the passages."""
+        staged, self.staged = self.staged, []
+        jobs = [job for _, _, passage_jobs in staged for job in passage_jobs]
+        impacts = []
+        if jobs:
+            impacts = extract_impacts_joined(self.stage_z, self.stage_y, [job[2] for job in jobs],
+                                             [len(job[3]) for job in jobs], [job[5:] for job in jobs], self.rate,
+                                             self.inst.accelerometer_range_g)
+        done = 0
+        for p, passage_index, passage_jobs in staged:
+            self._build_passage(p, passage_index, passage_jobs, impacts[done : done + len(passage_jobs)])
+            done += len(passage_jobs)
+        self.stage_used = 0  # nothing refers to the staged samples any more
+
+    def _build_passage(self, p: _PendingPassage, passage_index: int, jobs: list, impacts: list) -> None:
+        inst = self.inst
+        kin = p.kin
+        n = len(kin)
+        impact_g, lateral_g, impact_t = _nans(n), _nans(n), _nans(n)
+        clipped = np.zeros(n, dtype=bool)
+        contact: list = [None] * n
+        aligned_parts = []
+        for (start_s, r0, _at, z, y, _lo, _hi, _covered), imp in zip(jobs, impacts):
             ok = imp.valid.nonzero()[0]
             impact_g[ok] = imp.impact_g[ok]
             lateral_g[ok] = imp.lateral_g[ok]
@@ -456,4 +505,5 @@ class StreamProcessor:
         self._flush_inductive(final=True)
         self._close_open_passage()
         self._complete_pending(final=True)
+        self._finish_staged()
         return self.passages
