@@ -121,7 +121,22 @@ def extract_impacts_many(jobs: list, rate_hz: float, range_g: float) -> list[Imp
 
 def extract_impacts_joined(z_all: np.ndarray, y_all: np.ndarray, starts: list[int], sizes: list[int], zones: list,
                            rate_hz: float, range_g: float) -> list[Impacts]:
-    """:func:`extract_impacts` of several jobs in one set of array calls: job ``j``
+    """:func:`impacts_joined` cut into one :class:`Impacts` per job (views)."""
+    every = impacts_joined(z_all, y_all, starts, sizes, zones, rate_hz, range_g)
+    out = []
+    a = 0
+    for zone in zones:
+        b = a + len(zone[0])
+        out.append(Impacts(every.valid[a:b], every.sample_index[a:b], every.impact_g[a:b], every.lateral_g[a:b],
+                           every.lateral_peak_g[a:b], every.clipped[a:b], every.contact[a:b]))
+        a = b
+    return out
+
+
+def impacts_joined(z_all: np.ndarray, y_all: np.ndarray, starts: list[int], sizes: list[int], zones: list,
+                   rate_hz: float, range_g: float) -> Impacts:
+    """:func:`extract_impacts` of several jobs in one set of array calls, the
+    wheels of every job one after the other (``sample_index`` within its job): job ``j``
     is ``z_all[starts[j] : starts[j] + sizes[j]]`` (and ``y_all``) with zones
     ``zones[j] = (lo, hi, covered)``; samples after the last job may be anything
     finite. A passage has ~20 wheels, and per passage the ~40 array calls of
@@ -174,14 +189,7 @@ def extract_impacts_joined(z_all: np.ndarray, y_all: np.ndarray, starts: list[in
         lateral_peak_g[ok] = y_win[rows, j] / G0_M_PER_S2
     code = np.where(np.abs(lateral_peak_g) < np.abs(impact_g), 0, np.where(lateral_peak_g > 0, 1, 2))
     contact = _CONTACT_OR_NONE[np.where(covered, code, 3)].tolist()
-    out = []
-    a = 0
-    for c in counts:
-        b = a + c
-        out.append(Impacts(covered[a:b].copy(), index[a:b], impact_g[a:b], lateral_g[a:b], lateral_peak_g[a:b],
-                           clipped[a:b], contact[a:b]))
-        a = b
-    return out
+    return Impacts(covered, index, impact_g, lateral_g, lateral_peak_g, clipped, contact)
 
 
 def contact_class(impact_g: float, lateral_peak_g: float) -> str:

@@ -17,7 +17,7 @@ import numpy as np
 from . import schema as sch
 from .aligned import DEFAULT_WINDOW_S as ALIGNED_WINDOW_S
 from .aligned import AlignedHistories, align
-from .impacts import CROSSING_ZONE_M, LATERAL_WINDOW_S, _nans, extract_impacts_joined, zone_windows
+from .impacts import CROSSING_ZONE_M, LATERAL_WINDOW_S, Impacts, _nans, impacts_joined, zone_windows
 from .kinematics import MIN_SPEED_KMH, WheelKinematics, axle_spacings_m, pair_wheels
 from .model import Installation, Passage, RecordingResult, wheels_from_rows
 from .pulses import PulseDetector
@@ -175,6 +175,18 @@ class _Segment:
             out[pos : pos + part.size].reshape(part.shape)[...] = part
             pos += part.size
         return out
+
+
+def _split_impacts(every: Impacts, counts: list[int]) -> list[Impacts]:
+    """Per job views of the impacts of several jobs' wheels one after the other."""
+    out = []
+    a = 0
+    for c in counts:
+        b = a + c
+        out.append(Impacts(every.valid[a:b], every.sample_index[a:b], every.impact_g[a:b], every.lateral_g[a:b],
+                           every.lateral_peak_g[a:b], every.clipped[a:b], every.contact[a:b]))
+        a = b
+    return out
 
 
 @dataclass
@@ -436,16 +448,82 @@ class StreamProcessor:
         """Impacts of every staged passage in one set of array calls, then the passages."""
         staged, self.staged = self.staged, []
         jobs = [job for _, _, passage_jobs in staged for job in passage_jobs]
-        impacts = []
+        impacts: list = []
         if jobs:
-            impacts = extract_impacts_joined(self.stage_z, self.stage_y, [job[2] for job in jobs],
-                                             [len(job[3]) for job in jobs], [job[5:] for job in jobs], self.rate,
-                                             self.inst.accelerometer_range_g)
+            every = impacts_joined(self.stage_z, self.stage_y, [job[2] for job in jobs], [len(job[3]) for job in jobs],
+                                   [job[5:] for job in jobs], self.rate, self.inst.accelerometer_range_g)
+            if all(len(passage_jobs) == 1 for _, _, passage_jobs in staged):
+                self._build_passages_together(staged, every)
+                staged = []
+            else:
+                impacts = _split_impacts(every, [len(job[5]) for job in jobs])
         done = 0
         for p, passage_index, passage_jobs in staged:
             self._build_passage(p, passage_index, passage_jobs, impacts[done : done + len(passage_jobs)])
             done += len(passage_jobs)
         self.stage_used = 0  # nothing refers to the staged samples any more
+
+    def _build_passages_together(self, staged: list, imp) -> None:
+        """:meth:`_build_passage` of passages whose zones each lie in one acceleration
+        segment (the usual case), with one set of array calls for all their wheels:
+        the same element-wise operations, so the same numbers."""
+        inst, rate = self.inst, self.rate
+        kins = [p.kin for p, _, _ in staged]
+        counts = [len(kin) for kin in kins]
+        time_a = np.concatenate([kin.time_a_s for kin in kins])
+        time_b = np.concatenate([kin.time_b_s for kin in kins])
+        speed = np.concatenate([kin.speed_m_per_s for kin in kins])
+        sign = np.array([float(kin.direction_sign) for kin in kins]).repeat(counts)
+        start_s = np.array([jobs[0][0] for _, _, jobs in staged]).repeat(counts)
+        r0 = np.array([jobs[0][1] for _, _, jobs in staged], dtype=np.int64).repeat(counts)
+        ok = imp.valid
+        impact_t = _nans(len(ok))
+        impact_t[ok] = start_s[ok] + (imp.sample_index[ok] + r0[ok]) / rate
+        # as WheelKinematics.x_at_time_m and time_at_x_s(0.0), term by term
+        x_impact = inst.inductive_a_x_m + (sign * speed) * (impact_t - time_a)
+        t_tp = time_a + (sign * (0.0 - inst.inductive_a_x_m)) / speed
+        speed_kmh = speed * 3.6
+        has = np.isfinite(imp.impact_g)
+        n = len(ok)
+        all_ns = self._ns_array(np.concatenate([np.where(has, impact_t, 0.0), t_tp, time_a, time_b]))
+        impact_ns, tp_ns, a_ns, b_ns = all_ns[:n], all_ns[n : 2 * n], all_ns[2 * n : 3 * n], all_ns[3 * n :]
+        impact_list, lateral_list, x_list = imp.impact_g.tolist(), imp.lateral_g.tolist(), x_impact.tolist()
+        if not np.logical_and.reduce(has):  # wheels whose zone no sample covers: no impact fields
+            missing = (~has).nonzero()[0].tolist()
+            for values in (impact_ns, impact_list, lateral_list, x_list):
+                for i in missing:
+                    values[i] = None
+        directions = ["facing" if kin.direction_sign > 0 else "trailing" for kin in kins]
+        index_in_passage = [i for c in counts for i in range(c)]
+        direction_of = [d for d, c in zip(directions, counts) for _ in range(c)]
+        passage_of = [index for (_, index, _), c in zip(staged, counts) for _ in range(c)]
+        clipped = imp.clipped.tolist()
+        wheels = wheels_from_rows(zip(index_in_passage, impact_ns, speed_kmh.tolist(), impact_list, lateral_list, x_list,
+                                      imp.contact, clipped, direction_of, passage_of, tp_ns, a_ns, b_ns))
+        # axle spacings as axle_spacings_m, over all wheels; pairs across two passages dropped below
+        mid = 0.5 * (time_a + time_b)
+        spacings = ((mid[1:] - mid[:-1]) * (0.5 * (speed[1:] + speed[:-1]))).tolist()
+        a = 0
+        for (p, passage_index, jobs), kin, c, direction in zip(staged, kins, counts, directions):
+            b = a + c
+            times = np.concatenate([kin.time_a_s, kin.time_b_s, p.t_enter_s, p.t_leave_s])
+            aligned = None
+            if self.keep_aligned:
+                _, r0_p, _, z, y, *_ = jobs[0]
+                chosen = [i for i in range(c) if ok[a + i] and imp.contact[a + i] == "regular" and not clipped[a + i]]
+                part = align(z, y, imp.sample_index[a:b][chosen], rate, wheel_ids=[(passage_index, i) for i in chosen])
+                aligned = AlignedHistories.concatenate([part])
+            self.passages.append(Passage(
+                index=passage_index,
+                start_time_ns=self._ns(np.minimum.reduce(times)),
+                end_time_ns=self._ns(np.maximum.reduce(times)),
+                direction=direction,
+                speed_kmh=float(np.add.reduce(speed_kmh[a:b]) / c),  # np.mean without its Python layers
+                wheels=tuple(wheels[a:b]),
+                axle_spacings_m=tuple(spacings[a : b - 1]) if c > 1 else (),
+                aligned=aligned,
+            ))
+            a = b
 
     def _build_passage(self, p: _PendingPassage, passage_index: int, jobs: list, impacts: list) -> None:
         inst = self.inst
