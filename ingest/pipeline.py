@@ -131,6 +131,19 @@ class _Segment:
                 _copy_rows(part, lo - first, hi - first, out[lo - start : hi - start])
         return out
 
+    def take_every(self, k: int, stop: int, step: int) -> np.ndarray:
+        """``take(k, 0, stop)[::step]``, without copying the samples in between when
+        the first chunk holds them all (rows of a whole number of steps)."""
+        if self.arrays:
+            part = self.arrays[0][k]
+            if part.size >= stop:
+                if part.ndim == 1:
+                    return part[:stop:step]
+                width = part.shape[1]
+                if width % step == 0:
+                    return part[: -(-stop // width), ::step].ravel()[: -(-stop // step)]
+        return self.take(k, 0, stop)[::step]
+
     def above(self, k: int, low: float) -> tuple[np.ndarray, np.ndarray]:
         """Indices (from the first kept sample) and values of field ``k`` above ``low``."""
         base = self.first_index[0] if self.first_index else 0
@@ -283,8 +296,8 @@ class StreamProcessor:
         n = seg.kept
         # noise thresholds from the start of the stretch (MAD: pulses barely matter)
         head = min(n, 4096)
-        thresholds = (self.detector.thresholds(seg.take(0, 0, head)[::4]),
-                      self.detector.thresholds(seg.take(1, 0, head)[::4]))
+        thresholds = (self.detector.thresholds(seg.take_every(0, head, 4)),
+                      self.detector.thresholds(seg.take_every(1, head, 4)))
         if final:
             cut = n
         else:
