@@ -152,9 +152,10 @@ class _Segment:
         for first, arrays in zip(self.first_index, self.arrays):
             part = arrays[k]
             if part.ndim > 1:
-                # Threshold-gated: one max per row (a cheap pass) finds the rows
-                # holding a pulse; only those are searched sample by sample.
-                rows = (np.maximum.reduce(part, axis=1) > low32).nonzero()[0]
+                # Threshold-gated: one max per row (a cheap pass, or the reader's)
+                # finds the rows holding a pulse; only those are searched sample by sample.
+                row_max = arrays[2 + k] if len(arrays) > 2 else np.maximum.reduce(part, axis=1)
+                rows = (row_max > low32).nonzero()[0]
                 if not len(rows):
                     continue
                 width = part.shape[1]
@@ -274,7 +275,9 @@ class StreamProcessor:
             self.ind = None
         if self.ind is None:
             self.ind = _Segment(first)
-        self.ind.append((block.arrays["a"], block.arrays["b"]))
+        row_max = block.row_max
+        self.ind.append((block.arrays["a"], block.arrays["b"]) if row_max is None else
+                        (block.arrays["a"], block.arrays["b"], row_max["a"], row_max["b"]))
         self.ind_next_ns = self.ind.start_ns + self.ind.n * self.period_ns
         if self.ind.kept >= self.flush_samples:
             self._flush_inductive(final=False)

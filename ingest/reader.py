@@ -258,6 +258,9 @@ class DecodedBlock:
     first_sample_time_ns: int
     n: int
     arrays: dict[str, np.ndarray]
+    #: for 2-D inductive arrays, each row's largest sample by field (the pulse
+    #: search's first pass, made by the NaN/inf check's pass over the samples); or None
+    row_max: dict[str, np.ndarray] | None = None
 
 
 class _Channel:
@@ -757,23 +760,24 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
         bounds_all = [0, *(cuts or ()), m]
         pieces = []
         for a, b in zip(bounds_all[:-1], bounds_all[1:]):
-            pieces.append((a, b, piece_arrays(channel, data, layout, offsets[a:b], n, first_i[a:b])))
+            pieces.append((a, b, *piece_arrays(channel, data, layout, offsets[a:b], n, first_i[a:b])))
         channel.next_free_ns = float(ends[-1])
         channel.count += m
         # contiguous stretches become one block each
         step = steps - n * period_ns
         breaks = ((np.abs(step) > 0.5 * period_ns).nonzero()[0] + 1).tolist()
         if cuts is None:
-            arrays = pieces[0][2]
+            arrays, row_max = pieces[0][2:]
             bounds = [0, *breaks, m]
-            return [DecodedBlock(channel.topic, int(first_i[a]), (b - a) * n, {f: arr[a:b] for f, arr in arrays.items()})
+            return [DecodedBlock(channel.topic, int(first_i[a]), (b - a) * n, {f: arr[a:b] for f, arr in arrays.items()},
+                                 row_max and {f: rm[a:b] for f, rm in row_max.items()})
                     for a, b in zip(bounds[:-1], bounds[1:])]
         result = _Pieces()
         result.first_i = first_i
         result.ends = ends
         result.pieces = []
         at = 0
-        for a, b, arrays in pieces:
+        for a, b, arrays, row_max in pieces:
             while at < len(breaks) and breaks[at] <= a:
                 at += 1
             inner = [a]
@@ -782,14 +786,17 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
                 at += 1
             inner.append(b)
             result.pieces.append((a, [DecodedBlock(channel.topic, int(first_i[x]), (y - x) * n,
-                                                   {f: arr[x - a : y - a] for f, arr in arrays.items()})
+                                                   {f: arr[x - a : y - a] for f, arr in arrays.items()},
+                                                   row_max and {f: rm[x - a : y - a] for f, rm in row_max.items()})
                                       for x, y in zip(inner[:-1], inner[1:])]))
         return result
 
-    def piece_arrays(channel: _Channel, data, layout: "_Layout", offsets, n: int, first_i) -> dict:
-        """(blocks, samples) arrays of every field of the messages at ``offsets``, NaN/inf checked."""
+    def piece_arrays(channel: _Channel, data, layout: "_Layout", offsets, n: int, first_i) -> tuple[dict, dict | None]:
+        """(blocks, samples) arrays of every field of the messages at ``offsets``, NaN/inf
+        checked; and for the inductive channel each row's largest sample per field."""
         m = len(offsets)
         arrays = {}
+        row_max = None
         stride = int(offsets[1] - offsets[0]) if m > 1 else 0
         evenly_spaced = m == 1 or (stride > 0 and bool(np.logical_and.reduce((offsets[1:] - offsets[:-1]) == stride)))
         for f, field_offset in zip(channel.fields, layout.field_offsets):
@@ -802,7 +809,15 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
             # every field of the run as one (fields, blocks, samples) view: one sum
             every = np.ndarray((len(arrays), m, n), dtype=_F4, buffer=data, offset=int(offsets[0]) + layout.field_offsets[0],
                                strides=(gap, stride, 4))
-            suspect = list(arrays) if not math.isfinite(np.add.reduce(every, axis=None)) else []
+            if channel.topic == sch.INDUCTIVE_TOPIC:
+                # The pulse search needs each row's maximum: taken here, with the minimum
+                # it replaces the sum (NaN or +inf shows in a maximum, -inf in the minimum).
+                maxima = np.maximum.reduce(every, axis=2)
+                finite = math.isfinite(np.maximum.reduce(maxima, axis=None)) and math.isfinite(np.minimum.reduce(every, axis=None))
+                row_max = dict(zip(arrays, maxima))
+            else:
+                finite = math.isfinite(np.add.reduce(every, axis=None))
+            suspect = [] if finite else list(arrays)
         else:
             suspect = list(arrays)
         # A sum is finite when every sample is; a float32 sum may also overflow on huge
@@ -814,7 +829,7 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
                 if bad_rows.any():
                     k = int(np.argmax(bad_rows))
                     raise RecordingError(name, rules.NON_FINITE, f"{channel.topic} block at {int(first_i[k])} ns: field {f}")
-        return arrays
+        return arrays, row_max
 
     try:
         stream.seek(0)

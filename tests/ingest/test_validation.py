@@ -288,7 +288,8 @@ def test_non_finite_samples(tmp_path, bad):
 
 @pytest.mark.parametrize("topic,field", [(sch.ACCELERATION_TOPIC, 0), (sch.ACCELERATION_TOPIC, 1),
                                          (sch.ACCELERATION_TOPIC, 2), (sch.INDUCTIVE_TOPIC, 0), (sch.INDUCTIVE_TOPIC, 1)])
-def test_non_finite_sample_in_any_field_of_a_later_block(tmp_path, topic, field):
+@pytest.mark.parametrize("bad", [-np.inf, np.inf, np.nan])  # the inductive runs' check is a maximum and a minimum
+def test_non_finite_sample_in_any_field_of_a_later_block(tmp_path, topic, field, bad):
     # blocks after the first are checked together as a run: the error must still name
     # the field and the block
     names = sch.ARRAY_FIELDS[sch.TOPIC_SCHEMA[topic]]
@@ -297,7 +298,7 @@ def test_non_finite_sample_in_any_field_of_a_later_block(tmp_path, topic, field)
     def poison(w, first, arrays):
         if first > T0_NS and not poisoned_first:
             arrays = [a.copy() for a in arrays]
-            arrays[field][-1] = -np.inf
+            arrays[field][-1] = bad
             poisoned_first.append(first)
         w.add_block(topic, first, RATE, arrays)
     path = write(tmp_path / "b.mcap", **{"acc" if topic == sch.ACCELERATION_TOPIC else "ind": poison})
@@ -310,6 +311,10 @@ def test_huge_finite_samples_are_valid(tmp_path):
         arrays = [np.full_like(a, 3.0e38) for a in arrays]
         w.add_block(sch.ACCELERATION_TOPIC, first, RATE, arrays)
     validate_file(write(tmp_path / "b.mcap", acc=huge))
+
+    def huge_inductive(w, first, arrays):
+        w.add_block(sch.INDUCTIVE_TOPIC, first, RATE, [np.full_like(a, -3.0e38) for a in arrays])
+    validate_file(write(tmp_path / "c.mcap", ind=huge_inductive))
 
 
 def test_sample_rate_disagrees(tmp_path):
