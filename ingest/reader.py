@@ -63,6 +63,8 @@ _MSG_HEAD = struct.Struct("<HIQQ")
 _F4 = np.dtype("<f4")
 _REC_HEAD = struct.Struct("<BQ")
 _TIME_COLS = np.arange(6, 22, dtype=np.int64)  # log_time, publish_time in a message record body
+_ID_TIME_COLS = np.concatenate([[0, 1], _TIME_COLS])  # with the channel id (u16) before them
+_MESSAGE = int(Opcode.MESSAGE)  # a plain int: comparing an array with the enum member costs ~2 us
 
 
 def _source_name(source) -> str:
@@ -571,12 +573,18 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
         view = memoryview(data)
         starts, opcodes, lengths, walk_error = walk_records(view)
         u8 = np.frombuffer(data, dtype=np.uint8)
-        if len(opcodes) and not np.logical_and.reduce(opcodes == Opcode.MESSAGE):
+        if len(opcodes) and not np.logical_and.reduce(opcodes == _MESSAGE):
             return chunk_records_in_order(data, view, u8, starts, opcodes, lengths, walk_error)
         # every record is a message: check them all at once
         short = (lengths < 22).nonzero()[0]
         count = int(short[0]) if len(short) else len(starts)
-        ids = u8[starts[:count]].astype(np.int64) | (u8[starts[:count] + 1].astype(np.int64) << 8)
+        if count == len(starts):
+            # channel id, log time and publish time of every message in one gather
+            head = u8[starts[:, None] + _ID_TIME_COLS]
+            ids = head[:, :2].copy().view("<u2").ravel().astype(np.int64)
+            times = head[:, 2:].copy().view("<u8")
+        else:
+            ids = u8[starts[:count]].astype(np.int64) | (u8[starts[:count] + 1].astype(np.int64) << 8)
         appearance = _in_order_of_appearance(ids)
         unknown = [cid for cid in appearance if cid not in channels]
         if unknown:
@@ -585,7 +593,6 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
             raise RecordingError(name, rules.TRUNCATED, "message record too short")
         if walk_error is not None:
             raise RecordingError(name, rules.TRUNCATED, walk_error.reason)
-        times = u8[(starts[:, None] + _TIME_COLS).ravel()].view("<u8").reshape(len(starts), 2)
         out: list[DecodedBlock] = []
         for channel_id in appearance:
             mine = ids == channel_id
