@@ -806,16 +806,13 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
         row_max = None
         stride = int(offsets[1] - offsets[0]) if m > 1 else 0
         evenly_spaced = m == 1 or (stride > 0 and bool(np.logical_and.reduce((offsets[1:] - offsets[:-1]) == stride)))
-        for f, field_offset in zip(channel.fields, layout.field_offsets):
-            if evenly_spaced:  # the usual case: a (blocks, samples) view into the chunk, no copy
-                arrays[f] = np.ndarray((m, n), dtype=_F4, buffer=data, offset=int(offsets[0]) + field_offset, strides=(stride, 4))
-            else:
-                arrays[f] = np.stack([np.frombuffer(data, dtype=_F4, count=n, offset=o + field_offset) for o in offsets.tolist()])
         gap = layout.field_gap
         if evenly_spaced and gap is not None:
-            # every field of the run as one (fields, blocks, samples) view: one sum
-            every = np.ndarray((len(arrays), m, n), dtype=_F4, buffer=data, offset=int(offsets[0]) + layout.field_offsets[0],
-                               strides=(gap, stride, 4))
+            # every field of the run as one (fields, blocks, samples) view: one check;
+            # each field's (blocks, samples) view is a row of it, no copy
+            every = np.ndarray((len(channel.fields), m, n), dtype=_F4, buffer=data,
+                               offset=int(offsets[0]) + layout.field_offsets[0], strides=(gap, stride, 4))
+            arrays = dict(zip(channel.fields, every))
             if channel.topic == sch.INDUCTIVE_TOPIC:
                 # The pulse search needs each row's maximum: taken here, with the minimum
                 # it replaces the sum (NaN or +inf shows in a maximum, -inf in the minimum).
@@ -826,6 +823,11 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
                 finite = math.isfinite(np.add.reduce(every, axis=None))
             suspect = [] if finite else list(arrays)
         else:
+            for f, field_offset in zip(channel.fields, layout.field_offsets):
+                if evenly_spaced:  # a (blocks, samples) view into the chunk, no copy
+                    arrays[f] = np.ndarray((m, n), dtype=_F4, buffer=data, offset=int(offsets[0]) + field_offset, strides=(stride, 4))
+                else:
+                    arrays[f] = np.stack([np.frombuffer(data, dtype=_F4, count=n, offset=o + field_offset) for o in offsets.tolist()])
             suspect = list(arrays)
         # A sum is finite when every sample is; a float32 sum may also overflow on huge
         # finite samples, so a non-finite sum is confirmed field by field, row by row.
