@@ -15,7 +15,8 @@ process with start-up and imports excluded from the time:
 
 Prints signal seconds / CPU seconds of the work ("x real time on one core";
 CPU time, because the machine is shared and wall time depends on the load;
-wall time is printed too), the ratio full/naive,
+wall time is printed too; the best of --repeat runs, the three kinds run in
+turn so that a load spike weighs on each alike), the ratio full/naive,
 and peak resident memory (ru_maxrss) of each process and its increase over the
 process after imports. Run with --passages 600 to see memory stay flat with a
 file four times larger.
@@ -191,8 +192,14 @@ def main() -> int:
     print(f"file: {path.name}: {facts['passages']} passages, {facts['wheels']} wheels, "
           f"{facts['signal_s']:.1f} s of signal at 10 kHz, {facts['bytes'] / 1e6:.1f} MB ({facts['compression']})")
     results = {}
-    for kind in ("decompress", "naive", "full"):
-        runs = [run_child(kind, path) for _ in range(args.repeat)]
+    kinds = ("decompress", "naive", "full")
+    # the kinds interleaved, so that the other users' load weighs on each alike
+    all_runs = {kind: [] for kind in kinds}
+    for _ in range(args.repeat):
+        for kind in kinds:
+            all_runs[kind].append(run_child(kind, path))
+    for kind in kinds:
+        runs = all_runs[kind]
         best = min(runs, key=lambda r: r["cpu_s"])
         best["peak_rss_mb"] = max(r["peak_rss_mb"] for r in runs)
         results[kind] = best
