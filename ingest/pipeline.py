@@ -299,7 +299,8 @@ class StreamProcessor:
         n = seg.kept
         # noise thresholds from the start of the stretch (MAD: pulses barely matter)
         head = min(n, 4096)
-        thresholds = self.detector.thresholds_of_pair(seg.take_every(0, head, 4), seg.take_every(1, head, 4))
+        thresholds = (self.detector.thresholds(seg.take_every(0, head, 4)),
+                      self.detector.thresholds(seg.take_every(1, head, 4)))
         if final:
             cut = n
         else:

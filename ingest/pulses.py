@@ -43,22 +43,6 @@ class PulseDetector:
         sigma = 1.4826 * float(spread[middle])
         return max(self.threshold_low_v, self.noise_factor_low * sigma), max(self.threshold_high_v, self.noise_factor_high * sigma)
 
-    def thresholds_of_pair(self, first: np.ndarray, second: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
-        """:meth:`thresholds` of two stretches (the same numbers), in one set of
-        array calls when they are as long as each other."""
-        step = max(1, len(first) // 1000)
-        if len(first) != len(second) or len(first[::step]) < 10:
-            return self.thresholds(first), self.thresholds(second)
-        sample = np.stack((first[::step], second[::step]))
-        middle = sample.shape[1] // 2
-        ordered = sample.copy()
-        ordered.partition(middle, axis=1)
-        spread = np.abs(sample - ordered[:, middle : middle + 1])
-        spread.partition(middle, axis=1)
-        sigma_a, sigma_b = (1.4826 * spread[:, middle].astype(np.float64)).tolist()
-        return tuple((max(self.threshold_low_v, self.noise_factor_low * sigma),
-                      max(self.threshold_high_v, self.noise_factor_high * sigma)) for sigma in (sigma_a, sigma_b))
-
     def detect(self, volts: np.ndarray, thresholds: tuple[float, float] | None = None
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Pulses of one channel.

@@ -58,13 +58,3 @@ def test_centroid_timing_is_sub_sample(phase):
     # without noise the thresholded centroid is off by ~0.001 sample (discretisation)
     assert abs(found[0] / rate - centre) < 1e-2 / rate
 
-
-@pytest.mark.parametrize("n_a,n_b,noise", [(1024, 1024, 0.01), (1024, 1024, 0.2), (4096, 4096, 0.3), (1500, 1500, 0.05),
-                                           (9, 9, 0.5), (1024, 700, 0.2), (12, 12, 0.4)])
-def test_thresholds_of_a_pair_are_those_of_each_channel(n_a, n_b, noise):
-    rng = np.random.default_rng(n_a + n_b)
-    a = rng.normal(0.0, noise, n_a).astype(np.float32)
-    b = rng.normal(0.0, 2 * noise, n_b).astype(np.float32)
-    a[::97] += 3.0  # a few pulse samples
-    detector = PulseDetector()
-    assert detector.thresholds_of_pair(a, b) == (detector.thresholds(a), detector.thresholds(b))
