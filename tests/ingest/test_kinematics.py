@@ -57,4 +57,3 @@ def test_centroid_timing_is_sub_sample(phase):
     assert len(found) == 1
     # without noise the thresholded centroid is off by ~0.001 sample (discretisation)
     assert abs(found[0] / rate - centre) < 1e-2 / rate
-
