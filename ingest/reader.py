@@ -344,18 +344,68 @@ def _decompress(name: str, chunk: Chunk) -> bytes:
         elif compression == "lz4":
             import lz4.frame
 
-            data = lz4.frame.LZ4FrameDecompressor().decompress(chunk.data, max_length=declared + 1)
+            frame = _lz4_frame_shape(chunk.data)
+            if frame is not None and frame[0] <= declared + frame[1] and frame[2] in (None, declared):
+                # one frame whose blocks cannot make more than the declared size and one
+                # block more: decoded in one call, without the bounded decompressor's
+                # second buffer and copy (~10 ms for the 150 MB benchmark file)
+                data = lz4.frame.decompress(chunk.data)
+            else:
+                data = lz4.frame.LZ4FrameDecompressor().decompress(chunk.data, max_length=declared + 1)
         else:
             raise RecordingError(name, rules.COMPRESSION, f"compression {compression!r}")
     except RecordingError:
         raise
     except Exception as exc:
         raise RecordingError(name, rules.CHUNK_CORRUPT, f"{compression} decompression failed ({type(exc).__name__})") from None
-    if len(data) != declared:
-        raise RecordingError(name, rules.CHUNK_CORRUPT, f"{len(data)} bytes, {declared} declared")
+    if len(data) != declared:  # (more than declared + 1 reads as declared + 1 whichever way it was decoded)
+        raise RecordingError(name, rules.CHUNK_CORRUPT, f"{min(len(data), declared + 1)} bytes, {declared} declared")
     if chunk.uncompressed_crc and _crc32(data) != chunk.uncompressed_crc:
         raise RecordingError(name, rules.CHUNK_CORRUPT, "uncompressed CRC mismatch")
     return data
+
+
+_LZ4_FRAME_MAGIC = 0x184D2204
+_LZ4_BLOCK_BYTES = {4: 64 << 10, 5: 256 << 10, 6: 1 << 20, 7: 4 << 20}  # by the frame's BD byte
+_U32 = struct.Struct("<I")
+
+
+def _lz4_frame_shape(data) -> "tuple[int, int, int | None] | None":
+    """For ``data`` that is exactly one LZ4 frame (lz4 frame format 1.6): the most
+    bytes it can decompress to (its number of blocks times its block size: the
+    format caps each block's output), that block size, and the content size its
+    header states (or None). None for anything else. Read from the block headers,
+    so the bound holds whatever the header claims."""
+    view = memoryview(data)
+    end = len(view)
+    if end < 7 or _U32.unpack_from(view, 0)[0] != _LZ4_FRAME_MAGIC:
+        return None
+    flags, block_id = view[4], view[5]
+    block_bytes = _LZ4_BLOCK_BYTES.get((block_id >> 4) & 7)
+    if flags >> 6 != 1 or block_bytes is None:
+        return None
+    pos = 6
+    content = None
+    if flags & 0x08:
+        if end < 14:
+            return None
+        content = int.from_bytes(view[6:14], "little")
+        pos = 14
+    pos += (4 if flags & 0x01 else 0) + 1  # dictionary id, header checksum
+    checksum = 4 if flags & 0x10 else 0
+    blocks = 0
+    while True:
+        if pos + 4 > end:
+            return None
+        size = _U32.unpack_from(view, pos)[0]
+        pos += 4
+        if size == 0:  # end mark
+            break
+        pos += (size & 0x7FFFFFFF) + checksum
+        blocks += 1
+    if flags & 0x04:  # content checksum
+        pos += 4
+    return (blocks * block_bytes, block_bytes, content) if pos == end else None
 
 
 class _Layout:

@@ -147,6 +147,60 @@ def test_chunk_decompressing_beyond_its_declared_size(tmp_path, compression):
     assert_invalid(_raw_file(tmp_path, chunk), rules.CHUNK_CORRUPT)
 
 
+def _lz4_chunk(records, uncompressed_size, **frame_options):
+    """A chunk of ``records`` compressed as one LZ4 frame made with ``frame_options``."""
+    import lz4.frame
+
+    chunk = chunk_of(records)
+    chunk.data = lz4.frame.compress(bytes(chunk.data), **frame_options)
+    chunk.compression = "lz4"
+    if uncompressed_size is not None:
+        chunk.uncompressed_size = uncompressed_size
+    return chunk
+
+
+def _big_acc_records(n_samples=30_000):
+    schema, channel, _ = _acc_records()
+    arrays = [np.zeros(n_samples, np.float32)] * 3  # 360 kB: several 64 kB frame blocks
+    msg = Message(channel_id=1, sequence=0, log_time=T0_NS, publish_time=T0_NS,
+                  data=sch.encode_block(T0_NS, RATE, arrays))
+    return [schema, channel, msg]
+
+
+@pytest.mark.parametrize("records", ["one block", "several blocks"])
+@pytest.mark.parametrize("store_size", [True, False])
+def test_lz4_chunk_beyond_its_declared_size_whichever_decoder(tmp_path, records, store_size):
+    # one block without a content size goes through the one-call decoder (its blocks
+    # bound the output), the others through the bounded stream decoder: the same error
+    recs = _acc_records() if records == "one block" else _big_acc_records()
+    chunk = _lz4_chunk(recs, 100, store_size=store_size)
+    assert_invalid(_raw_file(tmp_path, chunk), rules.CHUNK_CORRUPT, "101 bytes, 100 declared")
+
+
+@pytest.mark.parametrize("options", [{}, {"store_size": False}, {"content_checksum": True, "block_checksum": True},
+                                     {"block_size": 4}])  # lz4.frame.BLOCKSIZE_MAX4MB
+def test_lz4_chunks_of_any_frame_options_are_read(tmp_path, options):
+    chunk = _lz4_chunk(_big_acc_records(), None, **options)
+    # a file with the acceleration channel only still lacks the inductive one: every chunk rule passed
+    assert_invalid(_raw_file(tmp_path, chunk), rules.CHANNEL_MISSING)
+
+
+def test_lz4_frame_shape_is_read_from_its_blocks():
+    import lz4.frame
+
+    from ingest.reader import _lz4_frame_shape
+
+    raw = bytes(range(256)) * 1000  # 256 kB: four 64 kB blocks
+    for options in ({}, {"store_size": False}, {"content_checksum": True, "block_checksum": True}):
+        frame = lz4.frame.compress(raw, **options)
+        bound, block, content = _lz4_frame_shape(frame)
+        assert (bound, block) == (4 * 65536, 65536)
+        assert content == (None if options.get("store_size") is False else len(raw))
+        assert _lz4_frame_shape(frame + b"\0") is None  # not exactly one frame
+        assert _lz4_frame_shape(frame[:-5]) is None
+    assert _lz4_frame_shape(b"\x28\xb5\x2f\xfd" + bytes(20)) is None  # a zstd frame
+
+
 def test_corrupt_chunk_crc(tmp_path):
     chunk = chunk_of(_acc_records())
     data = bytearray(chunk.data)
