@@ -213,7 +213,12 @@ class _PendingPassage:
 
 
 class StreamProcessor:
-    """Turns validated blocks, in file order, into passages."""
+    """Turns validated blocks, in file order, into passages.
+
+    Finished passages reach ``passages`` in batches of up to ``STAGED_PASSAGES``
+    (their impacts are computed together); :meth:`finish` completes them all
+    and returns the list.
+    """
 
     def __init__(self, installation: Installation, *, keep_aligned: bool = False, detector: PulseDetector | None = None,
                  passage_gap_s: float = PASSAGE_GAP_S, flush_s: float = 10.0):
