@@ -51,7 +51,7 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         write_period(tmp / "baseline", EffectSettings(), 211, (110.0, 150.0))
-        write_period(tmp / "test", EffectSettings(hanging_sleeper_x_m=0.6, hanging_gap_mm=1.2), 101, (100.0, 140.0))
+        write_period(tmp / "test", EffectSettings(hanging_sleeper_x_m=0.3, hanging_gap_mm=0.8), 101, (100.0, 140.0))
 
         started = time.perf_counter()
         baseline = load_directory(tmp / "baseline")

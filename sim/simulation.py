@@ -68,6 +68,9 @@ class SimulationOptions:
     hht_alpha: float = -0.05
     track_cutoff_hz: float = 3000.0
     aligned_window_s: tuple[float, float] = (-0.01, 0.04)
+    # values replacing the named set's (nested like the set: {"track": {"pad_stiffness_N_per_m": ...},
+    # "contact": {"hertz_factor": ..., "x_shift_m": ...}}): a calibrated crossing is the set plus these
+    parameter_overrides: dict = field(default_factory=dict)
 
     def validate(self) -> None:
         if self.direction not in DIRECTIONS:
@@ -94,6 +97,9 @@ class SimulationOptions:
         for item in self.effects:
             if not (isinstance(item, (tuple, list)) and len(item) == 2 and isinstance(item[1], dict)):
                 raise ParameterError(f"each effect must be (id, {{param: value}}), got {item!r}")
+        if not isinstance(self.parameter_overrides, dict) or not all(
+                isinstance(v, dict) for v in self.parameter_overrides.values()):
+            raise ParameterError("parameter_overrides must map a section of the parameter set to {name: value}")
 
     @staticmethod
     def parse_effect(text: str) -> tuple[str, dict]:
@@ -245,7 +251,10 @@ def build_case(options: SimulationOptions) -> Case:
     """Parameters + effects -> track, vehicle and contact table (no time integration)."""
     options.validate()
     params = get_parameters(options.parameters)
-    spec = ModelSpec(parameters=params)
+    for section, values in options.parameter_overrides.items():
+        params[section] = {**params.get(section, {}), **values}
+    # a calibrated contact stiffness (contact.hertz_factor) that effects such as plasticity then scale
+    spec = ModelSpec(parameters=params, hertz_factor=float(params.get("contact", {}).get("hertz_factor", 1.0)))
     for effect_id, effect_params in options.effects:
         effect = make_effect(effect_id, **effect_params)
         effect.apply(spec)
@@ -356,8 +365,10 @@ def run_case(case: Case, lateral_mm: np.ndarray, solver: HHTSolver | None = None
     P = len(table.parts)
     rise = np.empty((len(x_sub), B, P))
     hertz = np.empty((len(x_sub), B, P))
+    # contact.x_shift_m: the running surface as built lies this far further along x than designed
+    x_shift_m = float(case.spec.parameters.get("contact", {}).get("x_shift_m", 0.0))
     for b, lat in enumerate(lateral_mm):
-        sample = table.at(x_sub, float(lat))
+        sample = table.at(x_sub - x_shift_m, float(lat))
         r_mm = sample.rise_mm
         for modify in case.spec.rise_modifiers:
             r_mm = modify(x_sub, table.parts, r_mm)

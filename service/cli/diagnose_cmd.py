@@ -33,10 +33,10 @@ def run(args) -> int:
     if args.workers > 1:
         with ProcessPoolExecutor(args.workers) as pool:
             report = diagnose(baseline, under_test, under_test.crossing_id, mechanisms=mechanisms, executor=pool,
-                              plot_path=args.plot, residuals=residuals)
+                              plot_path=args.plot, residuals=residuals, profiles=args.profiles)
     else:
         report = diagnose(baseline, under_test, under_test.crossing_id, mechanisms=mechanisms, plot_path=args.plot,
-                          residuals=residuals)
+                          residuals=residuals, profiles=args.profiles)
     if args.json:
         json.dump(report, sys.stdout, default=float)
         sys.stdout.write("\n")

@@ -16,43 +16,32 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 from scipy.optimize import minimize
 
-from .candidates import FittedParameter
-from .evaluation import Evaluator
-from .model import TrackVehicleParameters, impact_x_kinematic_m
+from .evaluation import FORWARD_MODELS, Evaluator
 from .responses import ResponseSet
 
-CALIBRATED = (
-    FittedParameter("ballast_stiffness_N_per_m", (10e6, 200e6), "N/m", log_scale=True),
-    FittedParameter("pad_stiffness_N_per_m", (200e6, 5e9), "N/m", log_scale=True),
-    FittedParameter("hertz_N_per_m15", (2e10, 4e11), "N/m^1.5", log_scale=True),
-    # the masses set the track modes the sensor sees (seed 002 Figs. 9-10: sleeper mass and rail mass shift
-    # the first and third characteristic frequencies); another model form puts them elsewhere
-    FittedParameter("rail_mass_kg", (40.0, 600.0), "kg", log_scale=True),
-    FittedParameter("sleeper_mass_kg", (40.0, 600.0), "kg", log_scale=True),
-    FittedParameter("sensor_cutoff_hz", (150.0, 4000.0), "Hz", log_scale=True),
-    # where the nose takes the load: the impact location of another model form (or of the crossing as
-    # built) differs from the designed 0.231 m; the whole running surface is shifted along x
-    FittedParameter("geometry_shift_m", (-0.15, 0.25), "m"),
-    FittedParameter("lateral_std_mm", (0.2, 12.0), "mm", log_scale=True),
-)
+# The calibrated parameters are the forward model's (mbs_model.CALIBRATED: ballast and pad stiffness, contact
+# stiffness, crossing and sleeper masses — seed 002 Figs. 9-10: the masses shift the first and third
+# characteristic frequencies —, the sensor's cut-off, where the running surface takes the load (another model
+# form, or the crossing as built, puts the impact elsewhere than the designed one) and the lateral spread).
 
 
 @dataclass
 class Calibration:
-    parameters: TrackVehicleParameters
+    parameters: object          # the forward model's parameter dataclass
     misfit: float
     misfit_parts: dict
     n_evaluations: int
+    forward: str = "mbs"
 
     def to_dict(self) -> dict:
         values = asdict(self.parameters)
-        names = [p.name for p in CALIBRATED] + ["sensor_gain"]
+        names = [p.name for p in FORWARD_MODELS[self.forward].CALIBRATED] + ["sensor_gain"]
         return {"parameters": {name: float(values[name]) for name in names}, "fit": {"misfit": float(self.misfit), **{k: float(v) for k, v in self.misfit_parts.items()}},
                 "n_evaluations": self.n_evaluations}
 
 
-def _apply(base: TrackVehicleParameters, u: np.ndarray) -> TrackVehicleParameters:
-    return replace(base, **{p.name: p.from_unit(x) for p, x in zip(CALIBRATED, u)})
+def _apply(base, calibrated, u: np.ndarray):
+    return replace(base, **{p.name: p.from_unit(x) for p, x in zip(calibrated, u)})
 
 
 def _robust_centre_spread(x):
@@ -60,11 +49,11 @@ def _robust_centre_spread(x):
     return q50, max((q75 - q25) / 1.349, 1e-6)
 
 
-def initial_guess(baseline: ResponseSet, evaluator: Evaluator, base: TrackVehicleParameters, iterations: int = 2) -> TrackVehicleParameters:
+def initial_guess(baseline: ResponseSet, evaluator: Evaluator, base, iterations: int = 2):
     """Impact location and lateral spread from the impact locations (median, IQR: a late second impact is an
     outlier, not spread),
     gain from the impact magnitude; closed form, iterated on the simulated response."""
-    lo_hi = {p.name: p.bounds for p in CALIBRATED}
+    lo_hi = {p.name: p.bounds for p in FORWARD_MODELS[evaluator.forward].CALIBRATED}
     measured_centre, measured_spread = _robust_centre_spread(baseline.impact_x_m)
     guess = base
     for _ in range(iterations):
@@ -79,21 +68,23 @@ def initial_guess(baseline: ResponseSet, evaluator: Evaluator, base: TrackVehicl
     return guess
 
 
-def calibrate(baseline: ResponseSet, base: TrackVehicleParameters = TrackVehicleParameters(), max_evaluations: int = 200,
-              evaluator: Evaluator | None = None) -> Calibration:
-    """Bounded fit (Powell in unit coordinates) of the CALIBRATED parameters to the baseline."""
-    evaluator = evaluator or Evaluator.for_measured(baseline)
-    start = initial_guess(baseline, evaluator, base)
+def calibrate(baseline: ResponseSet, base=None, max_evaluations: int = 200,
+              evaluator: Evaluator | None = None, forward: str = "mbs") -> Calibration:
+    """Bounded fit (Powell in unit coordinates) of the forward model's CALIBRATED parameters to the baseline."""
+    evaluator = evaluator or Evaluator.for_measured(baseline, forward=forward)
+    model = FORWARD_MODELS[evaluator.forward]
+    calibrated = model.CALIBRATED
+    start = initial_guess(baseline, evaluator, base if base is not None else model.DEFAULT)
     values = asdict(start)
-    u0 = np.array([p.to_unit(np.clip(values[p.name], *p.bounds)) for p in CALIBRATED])
+    u0 = np.array([p.to_unit(np.clip(values[p.name], *p.bounds)) for p in calibrated])
 
     def objective(u):
-        return evaluator.best_gain(_apply(start, u))[0]
+        return evaluator.best_gain(_apply(start, calibrated, u))[0]
 
-    result = minimize(objective, u0, method="Powell", bounds=[(0, 1)] * len(CALIBRATED),
+    result = minimize(objective, u0, method="Powell", bounds=[(0, 1)] * len(calibrated),
                       options={"maxfev": max_evaluations, "xtol": 1e-3, "ftol": 1e-4})
-    best = _apply(start, result.x)
+    best = _apply(start, calibrated, result.x)
     best = replace(best, sensor_gain=best.sensor_gain * evaluator.best_gain(best)[1])
     parts = evaluator.misfit_parts(best)
     return Calibration(best, parts.total, {"time": parts.time, "gws": parts.gws, "location": parts.location},
-                       evaluator.n_evaluations)
+                       evaluator.n_evaluations, evaluator.forward)

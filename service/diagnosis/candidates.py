@@ -15,28 +15,8 @@ from typing import Callable
 
 import numpy as np
 
-from .model import EffectSettings, TrackVehicleParameters, impact_x_kinematic_m
-
-
-@dataclass(frozen=True)
-class FittedParameter:
-    name: str
-    bounds: tuple[float, float]
-    unit: str
-    log_scale: bool = False
-
-    def to_unit(self, value: float) -> float:
-        lo, hi = self.bounds
-        if self.log_scale:
-            return float((np.log(value) - np.log(lo)) / (np.log(hi) - np.log(lo)))
-        return float((value - lo) / (hi - lo))
-
-    def from_unit(self, u: float) -> float:
-        lo, hi = self.bounds
-        u = float(np.clip(u, 0.0, 1.0))
-        if self.log_scale:
-            return float(np.exp(np.log(lo) + u * (np.log(hi) - np.log(lo))))
-        return float(lo + u * (hi - lo))
+from .fitted import FittedParameter
+from .model import EffectSettings
 
 
 @dataclass(frozen=True)
@@ -93,8 +73,8 @@ def _irregularity_starts(context):
     if guesses:
         wavelengths = np.concatenate([g * np.exp(np.arange(-4, 5) * IRREGULARITY_SCAN_STEP) for g in guesses])
     else:
-        wavelengths = np.exp(np.arange(np.log(0.035), np.log(0.4), IRREGULARITY_SCAN_STEP))
-    return _grid(wavelength_m=np.unique(np.round(wavelengths, 5)), amplitude_mm=[0.01],
+        wavelengths = np.exp(np.arange(np.log(0.035), np.log(0.4), 1.5 * IRREGULARITY_SCAN_STEP))
+    return _grid(wavelength_m=np.unique(np.round(wavelengths, 5)), amplitude_mm=[0.02],
                  phase_rad=[0.0, 2 * np.pi / 3, 4 * np.pi / 3])
 
 
@@ -104,13 +84,17 @@ def _flex_starts(context):
 
 
 def _lateral_starts(context):
-    p: TrackVehicleParameters = context["calibrated"]
-    slope_m_per_mm = float(impact_x_kinematic_m(1.0, p) - impact_x_kinematic_m(0.0, p))
+    p = context["calibrated"]
+    # how far the simulated impact moves per mm of lateral offset (diagnose.py: regression on the calibrated run)
+    slope_m_per_mm = context.get("impact_x_slope_m_per_mm") or 2.7e-3
     dx_mean = context.get("impact_x_mean_change_m", 0.0)
     std_ratio = context.get("impact_x_std_ratio", 1.0)
     mean_guess = float(np.clip(dx_mean / slope_m_per_mm, -7.5, 7.5))
     std_guess = float(np.clip(p.lateral_std_mm * (std_ratio - 1.0), -0.9 * p.lateral_std_mm, 7.5))
-    return [{"mean_mm": mean_guess, "std_mm": std_guess}, {"mean_mm": 0.0, "std_mm": 0.0}]
+    # and a scan of the spread change: past a few mm, wheels far off the centre meet the wing knuckle instead
+    # of the nose, so the impact-location spread (the guess) is no longer proportional to the lateral one
+    scan = [{"mean_mm": mean_guess, "std_mm": float(d)} for d in (-1.0, 1.0, 2.0, 3.0, 4.5, 6.0)]
+    return [{"mean_mm": mean_guess, "std_mm": std_guess}, {"mean_mm": 0.0, "std_mm": 0.0}] + scan
 
 
 CANDIDATES: dict[str, Candidate] = {
@@ -123,7 +107,7 @@ CANDIDATES: dict[str, Candidate] = {
         lambda v, c: EffectSettings(nose_wear_mm=v["nose_mm"], wing_wear_mm=v["wing_mm"], wear_x_m=(WEAR_START_X_M, v["x_end_m"])),
         lambda c: {"x_m": [WEAR_START_X_M, None]},
         # a scan: where the worn length ends decides where the wheel lands again, so the misfit is rugged in it
-        lambda c: _grid(nose_mm=[0.5, 0.8, 1.1, 1.5], wing_mm=[0.3], x_end_m=list(np.arange(0.3, 0.71, 0.03))),
+        lambda c: _grid(nose_mm=[0.5, 1.0, 1.6], wing_mm=[0.3], x_end_m=list(np.arange(0.3, 0.71, 0.08))),
         "worn / deformed wing and nose running surfaces deepen the wheel drop",
     ),
     "hanging_sleeper": Candidate(
@@ -131,9 +115,12 @@ CANDIDATES: dict[str, Candidate] = {
         (FittedParameter("sleeper_x_m", (-1.2, 1.8), "m"), FittedParameter("gap_mm", (0.1, 4.0), "mm", log_scale=True)),
         lambda v, c: EffectSettings(hanging_sleeper_x_m=v["sleeper_x_m"], hanging_gap_mm=v["gap_mm"]),
         lambda c: {},
-        # half a sleeper spacing apart: the misfit tells a sleeper ahead of the impact from one behind it only
-        # through the growing or fading support under the moving wheel, a shallow difference
-        lambda c: _grid(sleeper_x_m=list(np.arange(-0.9, 1.51, 0.3)), gap_mm=[0.5, 0.8, 1.2, 1.8, 2.6]),
+        # every sleeper near the crossing (the MBS puts the void under the nearest one, 0.6 m apart from
+        # x = 0.30 m): the misfit tells a sleeper ahead of the impact from one behind it only through the
+        # growing or fading support under the moving wheel, a shallow difference a local search can miss
+        # the gap in 6 log steps: past about 1.5 mm the sleeper no longer reaches the ballast under one wheel,
+        # so the misfit flattens there and a coarse start above it would stay
+        lambda c: _grid(sleeper_x_m=list(np.arange(-0.9, 1.51, 0.6)), gap_mm=list(np.geomspace(0.3, 2.4, 6).round(3))),
         "a voided sleeper: the support engages only after the gap closes",
     ),
     "rail_pad_degradation": Candidate(
@@ -177,7 +164,7 @@ CANDIDATES: dict[str, Candidate] = {
     ),
     "contact_plasticity": Candidate(
         "contact_plasticity",
-        (FittedParameter("stiffness_factor", (0.05, 1.5), "", log_scale=True),),
+        (FittedParameter("stiffness_factor", (0.05, 1.0), "", log_scale=True),),
         lambda v, c: EffectSettings(contact_stiffness_factor=v["stiffness_factor"]),
         lambda c: {},
         lambda c: _grid(stiffness_factor=[0.2, 0.5]),

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import time
 from concurrent.futures import Executor
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -21,19 +24,44 @@ from .signatures import screen
 WINDOW_S = (-0.005, 0.050)   # seed 002 Fig. 3 shows 70 ms; 50 ms stays clear of the next axle of a bogie (2.5 m at 140 km/h: 64 ms)
 
 
+FORWARD_MODEL_NAMES = {
+    "mbs": "sim (rail-beam track, sensor at x = 0.30 m, HHT-alpha; service.diagnosis.mbs_model)",
+    "reduced": "service.diagnosis.model (reduced moving-track model)",
+}
+
+
+def _profiles_text(profiles) -> str:
+    if isinstance(profiles, (str, Path)):
+        profiles = json.loads(Path(profiles).read_text())
+    return json.dumps(profiles, sort_keys=True)
+
+
+def _impact_x_slope_m_per_mm(evaluator: Evaluator, calibrated, simulated) -> float:
+    """How far the simulated impact moves per mm of lateral offset: a regression over the simulated wheels."""
+    lateral_mm = calibrated.lateral_std_mm * np.asarray(evaluator.cases.lateral_draw, float)
+    if np.ptp(lateral_mm) <= 0:
+        return 0.0
+    return float(np.polyfit(lateral_mm, simulated.impact_x_m, 1)[0])
+
+
 def _round(x, n=5):
     return float(round(float(x), n))
 
 
 def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = "", mechanisms=MECHANISMS,
-             executor: Executor | None = None, max_evaluations: int = 70, calibration_evaluations: int = 160,
-             plot_path=None, residuals: list[dict] | None = None) -> dict:
+             executor: Executor | None = None, max_evaluations: int = 45, calibration_evaluations: int = 150,
+             plot_path=None, residuals: list[dict] | None = None, forward: str = "mbs", profiles=None) -> dict:
     """Diagnose ``under_test`` against a model calibrated on ``baseline``; returns the diagnosis.md report.
 
     ``executor`` (a concurrent.futures pool) fits the candidates in parallel; without one they run in turn.
     ``residuals``: the comparator's unexplained residuals of the crossing's latest assessment
     (service.diagnosis.residuals): reported in ``mismatch.indicators["comparator_residuals"]``, and their
     ``suspected_sources`` order the screening and break ties of the score (never the ranking itself).
+    ``forward``: the forward model (evaluation.FORWARD_MODELS): ``"mbs"``, the project's simulator ``sim``;
+    ``"reduced"``, the one-wheel moving-track model of the robustness checks.
+    ``profiles``: measured crossing-profiles/1 (a path or the document) of the crossing under test: the MBS
+    then runs the period under test on their contact tables (the baseline keeps the designed crossing), so
+    the wear is background and the answer is what remains (diagnosis.md).
     """
     started = time.perf_counter()
     if baseline.n_wheels < 8 or under_test.n_wheels < 8:
@@ -41,11 +69,16 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
                          f"(baseline {baseline.n_wheels}, under test {under_test.n_wheels})")
     baseline = baseline.window(WINDOW_S)
     under_test = under_test.window(WINDOW_S)
-    calibration = calibrate(baseline, max_evaluations=calibration_evaluations)
+    calibration = calibrate(baseline, max_evaluations=calibration_evaluations, forward=forward)
     calibrated = calibration.parameters
+    if profiles is not None:
+        if forward != "mbs":
+            raise ValueError("measured profiles need the MBS forward model")
+        calibrated = replace(calibrated, profiles_json=_profiles_text(profiles))
 
-    evaluator = Evaluator.for_measured(under_test)
+    evaluator = Evaluator.for_measured(under_test, forward=forward)
     simulated_before = evaluator.simulate(calibrated)
+    impact_x_slope = _impact_x_slope_m_per_mm(evaluator, calibrated, simulated_before)
     summary_before = evaluator.summary(simulated_before)
     parts_before = evaluator.misfit_parts(calibrated)
     fit_before = parts_before.total
@@ -61,7 +94,7 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
             if named_by:
                 entry["suspected_by_comparator"] = named_by
     fatigue = [float(q) for q in np.quantile(under_test.impact_x_m, FATIGUE_QUANTILES)]
-    context = {"fatigue_area_m": fatigue, **hints}
+    context = {"fatigue_area_m": fatigue, "impact_x_slope_m_per_mm": impact_x_slope, **hints}
 
     jobs = [(m, evaluator, calibrated, context, max_evaluations) for m in mechanisms]
     fits: list[CandidateFit] = list(executor.map(fit_one, jobs)) if executor else [fit_one(j) for j in jobs]
@@ -91,7 +124,7 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
         "screening_order": list(mechanisms),
         "calibration": calibration.to_dict(),
         "n_wheels": {"baseline": baseline.n_wheels, "under_test": under_test.n_wheels},
-        "model": {"forward_model": "service.diagnosis.model (reduced moving-track model)", "window_s": list(WINDOW_S)},
+        "model": {"forward_model": FORWARD_MODEL_NAMES[forward], "window_s": list(WINDOW_S)},
         "elapsed_s": round(time.perf_counter() - started, 2),
     }
     if plot_path is not None:

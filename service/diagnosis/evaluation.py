@@ -15,11 +15,19 @@ from scipy.optimize import minimize_scalar
 from scipy.stats import norm
 
 from .metric import FREQUENCIES_HZ, Summary, misfit_parts, summarise
-from .model import EffectSettings, TrackVehicleParameters, WheelCases, simulate
+from . import mbs_model, model
+from .model import EffectSettings, WheelCases
 from .responses import ResponseSet, bin_index, speed_bin_edges
 
 
+# forward models by name (an Evaluator crosses process boundaries, a module does not pickle):
+# "mbs" is the diagnosis' model; "reduced" is the second model form of the robustness checks
+FORWARD_MODELS = {"mbs": mbs_model, "reduced": model}
+
+
 def design_cases(measured: ResponseSet, edges: np.ndarray, wheels_per_group: int) -> WheelCases:
+    """Per speed group, ``wheels_per_group`` wheels at the group's median speed (one solver batch) with
+    stratified lateral draws."""
     groups = bin_index(measured.speed_kmh, edges)
     quantiles = (np.arange(wheels_per_group) + 0.5) / wheels_per_group
     lateral = norm.ppf(quantiles)
@@ -30,7 +38,7 @@ def design_cases(measured: ResponseSet, edges: np.ndarray, wheels_per_group: int
         sel = groups == b
         if not sel.any():
             continue
-        speeds.append(np.quantile(measured.speed_kmh[sel], quantiles))
+        speeds.append(np.full(wheels_per_group, float(np.median(measured.speed_kmh[sel]))))
         draws.append(lateral[order])
     return WheelCases(np.concatenate(speeds), np.concatenate(draws), measured.direction)
 
@@ -45,18 +53,22 @@ class Evaluator:
     measured_summary: Summary
     window_s: tuple
     n_evaluations: int = 0
+    forward: str = "mbs"    # FORWARD_MODELS key: ``simulate(cases, parameters, effect, sample_rate_hz, window_s)``
 
     @classmethod
-    def for_measured(cls, measured: ResponseSet, wheels_per_group: int = 6, max_groups: int = 3) -> "Evaluator":
+    def for_measured(cls, measured: ResponseSet, wheels_per_group: int = 10, max_groups: int = 3,
+                     forward: str = "mbs") -> "Evaluator":
         edges = speed_bin_edges(measured.speed_kmh, max_bins=max_groups)
         window_s = (float(measured.time_s()[0]), float(measured.time_s()[-1]) + 1.0 / measured.sample_rate_hz)
         if len(edges) == 2:
             wheels_per_group = 2 * wheels_per_group
-        return cls(measured, edges, design_cases(measured, edges, wheels_per_group), summarise(measured, edges), window_s)
+        return cls(measured, edges, design_cases(measured, edges, wheels_per_group), summarise(measured, edges), window_s,
+                   forward=forward)
 
-    def simulate(self, parameters: TrackVehicleParameters, effect: EffectSettings = EffectSettings()) -> ResponseSet:
+    def simulate(self, parameters, effect: EffectSettings = EffectSettings()) -> ResponseSet:
         self.n_evaluations += 1
-        out = simulate(self.cases, parameters, effect, sample_rate_hz=self.measured.sample_rate_hz, window_s=self.window_s)
+        out = FORWARD_MODELS[self.forward].simulate(self.cases, parameters, effect, sample_rate_hz=self.measured.sample_rate_hz,
+                                    window_s=self.window_s)
         histories = out.histories_g[:, : self.measured.histories_g.shape[1]]
         return ResponseSet(histories, out.impact_x_m, out.impact_g, out.speed_kmh, self.measured.sample_rate_hz,
                            self.measured.pre_impact_samples, self.measured.direction, self.measured.crossing_id)

@@ -38,7 +38,6 @@ from scipy.optimize import minimize, minimize_scalar
 
 from .candidates import CANDIDATES, Candidate
 from .evaluation import Evaluator
-from .model import TrackVehicleParameters
 
 PENALTY_PER_PARAMETER = 0.04
 NOISE_FACTOR = 3.0
@@ -65,8 +64,8 @@ def penalised(fit_after: float, n_parameters: int) -> float:
     return float(fit_after * (1.0 + PENALTY_PER_PARAMETER * n_parameters))
 
 
-def fit_candidate(candidate: Candidate, evaluator: Evaluator, calibrated: TrackVehicleParameters, context: dict,
-                  max_evaluations: int = 70) -> CandidateFit:
+def fit_candidate(candidate: Candidate, evaluator: Evaluator, calibrated, context: dict,
+                  max_evaluations: int = 45) -> CandidateFit:
     params = candidate.parameters
     context = dict(context, calibrated=calibrated)
     start_evals = evaluator.n_evaluations

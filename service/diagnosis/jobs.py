@@ -59,8 +59,8 @@ def run_diagnosis(payload: dict) -> dict:
     """``payload``: ``baseline`` and ``recordings`` (lists of esahm/1 file paths), optional ``profiles_path``,
     ``crossing`` ({"id", ...}), ``plot_path``, ``workers`` (default 2), the comparator's residuals
     (``residuals``, ``assessment`` or ``assessment_path``, see :func:`payload_residuals`), and for a quick
-    check a subset of ``mechanisms`` and smaller ``max_evaluations`` (per candidate, default 70) and
-    ``calibration_evaluations`` (default 160). Returns the diagnosis.md report."""
+    check a subset of ``mechanisms`` and smaller ``max_evaluations`` (per candidate, default 45) and
+    ``calibration_evaluations`` (default 150). Returns the diagnosis.md report."""
     crossing_id = (payload.get("crossing") or {}).get("id", "")
     baseline = load_files(payload.get("baseline") or [], "baseline period")
     under_test = load_files(payload.get("recordings") or [], "recordings period")
@@ -70,13 +70,15 @@ def run_diagnosis(payload: dict) -> dict:
     try:
         report = diagnose(baseline, under_test, crossing_id or under_test.crossing_id, mechanisms=mechanisms,
                           executor=pool, plot_path=payload.get("plot_path"), residuals=residuals,
-                          max_evaluations=int(payload.get("max_evaluations", 70)),
-                          calibration_evaluations=int(payload.get("calibration_evaluations", 160)))
+                          profiles=payload.get("profiles_path") or None,
+                          max_evaluations=int(payload.get("max_evaluations", 45)),
+                          calibration_evaluations=int(payload.get("calibration_evaluations", 150)))
     finally:
         if pool is not None:
             pool.shutdown()
     report["profiles"] = {"path": payload.get("profiles_path"), "id": payload.get("profiles_id"),
-                          "note": "measured profiles given: wear is background, rail_geometry_wear not a candidate"
+                          "note": "measured profiles given: the period under test runs on their contact tables (wear is background), "
+                                  "rail_geometry_wear not a candidate"
                           if payload.get("profiles_path") else None}
     # plain JSON types only: the service stores the result and answers it from GET /jobs/{id}
     return json.loads(json.dumps(report))

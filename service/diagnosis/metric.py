@@ -19,10 +19,21 @@ per speed group ``b`` (weights w_b = share of measured wheels):
   impact (a bending mode, an irregularity, a second impact) is not
   drowned by the impact's own broadband power;
 * ``E_x = ln(1 + (W1 / 0.025 m)^2)``: the Wasserstein distance between the
-  measured and simulated impact-location distributions (their central 90 %), so the location
+  measured and simulated impact-location distributions (their core wheels), so the location
   and spread of the impacts (fatigue area, seed 000 Fig. 17) count too;
   quadratic for small distances, growing slowly (but still growing, so a
   fit far off still knows its way) for large ones.
+
+The means of the histories and spectra are taken over the *core* wheels
+(``core_wheels``): those whose impact lies within CORE_SPREAD robust
+standard deviations (IQR / 1.349) of the median impact location. A wheel
+far off the lateral mean meets the wing rail's knuckle or the nose tip
+first and takes a hit of several times the typical one at another place
+(a few per cent of the wheels on the MBS crossing: 90-170 g at x < 0.13 m
+against 15-40 g at 0.15-0.27 m); a handful of them would otherwise decide
+the mean of a few dozen wheels, so its sampling scatter swamps the
+mechanism's signature (seed 000 section 3.2 likewise reads the fatigue
+area from "the majority of the wheel impacts").
 
 0 is a perfect match; a simulation that is zero everywhere scores 0.8 plus
 the location term. Lower is better.
@@ -45,6 +56,15 @@ WEIGHT_LOCATION = 0.2
 LOCATION_SCALE_M = 0.025
 LATE_START_S = 0.008
 FREQUENCIES_HZ = np.geomspace(10.0, 1000.0, 36)
+CORE_SPREAD = 3.0
+
+
+def core_wheels(impact_x_m: np.ndarray) -> np.ndarray:
+    """Mask of the wheels whose impact lies within CORE_SPREAD robust standard deviations of the median."""
+    x = np.asarray(impact_x_m, float)
+    q25, q50, q75 = np.percentile(x, [25, 50, 75])
+    sigma = max((q75 - q25) / 1.349, 0.002)   # 2 mm: the sensors' timing scatter (ingest accuracy)
+    return np.abs(x - q50) <= CORE_SPREAD * sigma
 
 
 @dataclass
@@ -64,16 +84,22 @@ class Summary:
 def summarise(responses: ResponseSet, edges: np.ndarray, frequencies_hz=FREQUENCIES_HZ) -> Summary:
     groups = bin_index(responses.speed_kmh, edges)
     n_groups = len(edges) - 1
-    power = wavelet_power(responses.histories_g, responses.sample_rate_hz, frequencies_hz)
+    core = core_wheels(responses.impact_x_m)
+    # each wheel's history at the period's median RMS: every wheel's shape counts alike, while the level
+    # (the median) scales with the sensor gain as the raw histories do
+    rms = np.sqrt(np.mean(responses.histories_g ** 2, axis=1))
+    scale = np.median(rms[core]) / np.maximum(rms, 1e-12)
+    histories = responses.histories_g * scale[:, None]
+    power = wavelet_power(histories, responses.sample_rate_hz, frequencies_hz)
     gws = power.mean(axis=-1)
     late_start = responses.pre_impact_samples + int(round(LATE_START_S * responses.sample_rate_hz))
     gws_late = power[..., late_start:].mean(axis=-1)
     weights, means, spectra, late, speeds = [], [], [], [], []
     for b in range(n_groups):
-        sel = groups == b
-        weights.append(sel.mean())
+        weights.append((groups == b).mean())
+        sel = (groups == b) & core
         if sel.any():
-            means.append(responses.histories_g[sel].mean(axis=0))
+            means.append(histories[sel].mean(axis=0))
             spectra.append(gws[sel].mean(axis=0))
             late.append(gws_late[sel].mean(axis=0))
             speeds.append(float(np.median(responses.speed_kmh[sel])))
@@ -87,10 +113,10 @@ def summarise(responses: ResponseSet, edges: np.ndarray, frequencies_hz=FREQUENC
 
 
 def _central(x: np.ndarray) -> np.ndarray:
-    """The central 90 % of the impact locations: a few wheels whose largest peak is a second impact far
-    from the nose are not the fatigue area (seed 000 section 3.2.2 takes "the majority of the impacts")."""
-    lo, hi = np.quantile(x, [0.05, 0.95])
-    return x[(x >= lo) & (x <= hi)]
+    """The core impact locations (core_wheels): a few wheels whose largest peak is a second impact or a
+    knuckle hit far from the nose are not the fatigue area (seed 000 section 3.2.2 takes "the majority of
+    the impacts")."""
+    return x[core_wheels(x)]
 
 
 def _spectral_distance(measured: np.ndarray, simulated: np.ndarray) -> float:
@@ -127,7 +153,7 @@ def misfit(measured: Summary, simulated: Summary) -> float:
     return misfit_parts(measured, simulated).total
 
 
-def split_half_noise_floor(responses: ResponseSet, edges: np.ndarray, n_splits: int = 6, seed: int = 0) -> float:
+def split_half_noise_floor(responses: ResponseSet, edges: np.ndarray, n_splits: int = 16, seed: int = 0) -> float:
     """The misfit that wheel-to-wheel scatter alone gives the full recordings against an exact model.
 
     Measured as the misfit between two random halves of the recordings

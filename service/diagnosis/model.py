@@ -28,6 +28,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.signal import butter, sosfilt
 
+from .fitted import FittedParameter
+
 G = 9.80665
 
 
@@ -285,6 +287,21 @@ def align_on_impact(sensed_g, x_m, speed_kmh, fs_sim, window_s, sample_rate_hz, 
         start = max(0, -lo)
         histories[i, start:start + seg.size] = seg
     return SimulatedResponses(histories, impact_x, impact_g, np.asarray(speed_kmh), sample_rate_hz, pre, extras or {})
+
+
+DEFAULT = TrackVehicleParameters()
+
+# what the calibration fits when this reduced model is the forward model (robustness checks)
+CALIBRATED = (
+    FittedParameter("ballast_stiffness_N_per_m", (10e6, 200e6), "N/m", log_scale=True),
+    FittedParameter("pad_stiffness_N_per_m", (200e6, 5e9), "N/m", log_scale=True),
+    FittedParameter("hertz_N_per_m15", (2e10, 4e11), "N/m^1.5", log_scale=True),
+    FittedParameter("rail_mass_kg", (40.0, 600.0), "kg", log_scale=True),
+    FittedParameter("sleeper_mass_kg", (40.0, 600.0), "kg", log_scale=True),
+    FittedParameter("sensor_cutoff_hz", (150.0, 4000.0), "Hz", log_scale=True),
+    FittedParameter("geometry_shift_m", (-0.15, 0.25), "m"),
+    FittedParameter("lateral_std_mm", (0.2, 12.0), "mm", log_scale=True),
+)
 
 
 def with_updates(p: TrackVehicleParameters, **changes) -> TrackVehicleParameters:

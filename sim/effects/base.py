@@ -33,6 +33,8 @@ class ParameterSpec:
 
     def validate(self, effect_id: str, value):
         lo, hi = self.bounds
+        if value is None and self.default is None and self.kind == "float":
+            return None  # an optional number left unset
         if self.kind == "range":
             try:
                 a, b = (float(v) for v in value)

@@ -15,15 +15,19 @@ class SurfaceIrregularity(Effect):
         ParameterSpec("wavelength_m", 0.08, (0.01, 2.0), "m", "irregularity wavelength (seed 002: 70-80 mm)"),
         ParameterSpec("amplitude_mm", 0.1, (0.0, 3.0), "mm", "half peak-to-peak height"),
         ParameterSpec("x_m", (0.1, 0.6), (-4.0, 4.0), "m", "extent along the crossing", kind="range"),
+        ParameterSpec("phase_rad", 0.0, (-7.0, 7.0), "rad", "phase of the sine at phase_x_m (default: at the start of x_m)"),
+        ParameterSpec("phase_x_m", None, (-4.0, 4.0), "m", "where phase_rad is taken (unset: the start of x_m)"),
     )
 
     def apply(self, model: ModelSpec) -> None:
         lam = self.params["wavelength_m"]
         amp = self.params["amplitude_mm"]
         lo, hi = self.params["x_m"]
+        phase = self.params["phase_rad"]
+        x_ref = lo if self.params["phase_x_m"] is None else self.params["phase_x_m"]
 
         def modify(x_m, parts, rise_mm):
-            bump = amp * np.sin(2 * np.pi * (x_m - lo) / lam) * smooth_window(x_m, lo, hi, 0.1)
+            bump = amp * np.sin(2 * np.pi * (x_m - x_ref) / lam + phase) * smooth_window(x_m, lo, hi, 0.1)
             return rise_mm + bump[None, :]
 
         model.rise_modifiers.append(modify)

@@ -13,7 +13,9 @@ from service.exceptions import InvalidRequest
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     folder = tmp_path_factory.mktemp("recordings")
-    period = simulate_period(n_wheels=16, seed=5, window_s=(-0.008, 0.06))
+    # the reduced model's histories: one clean impact per wheel, so the round trip checks the loading itself
+    # (the MBS puts a few far-off wheels' largest peak at the wing knuckle, where ingest's zone rule decides)
+    period = simulate_period(n_wheels=16, seed=5, window_s=(-0.008, 0.06), forward="reduced")
     write_recording_from_responses(folder / "a.mcap", period.subset(np.arange(8)), wheels_per_passage=8, seed=1)
     write_recording_from_responses(folder / "b.mcap", period.subset(np.arange(8, 16)), wheels_per_passage=4, seed=2)
     return folder, period

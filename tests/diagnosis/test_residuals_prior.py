@@ -54,8 +54,8 @@ def recorded(tmp_path_factory):
     from service.diagnosis.proof import simulate_period
 
     folder = tmp_path_factory.mktemp("residuals")
-    baseline = simulate_period(n_wheels=24, seed=31, window_s=(-0.008, 0.06))
-    under_test = simulate_period(EffectSettings(pad_stiffness_ratio=0.3, pad_x_m=(-0.35, 0.75)), n_wheels=24, seed=32,
+    baseline = simulate_period(n_wheels=48, seed=31, window_s=(-0.008, 0.06))
+    under_test = simulate_period(EffectSettings(pad_stiffness_ratio=0.3, pad_x_m=(-0.35, 0.75)), n_wheels=48, seed=32,
                                  window_s=(-0.008, 0.06))
     (folder / "baseline").mkdir()
     (folder / "under_test").mkdir()
@@ -80,9 +80,11 @@ def test_job_reports_the_residuals_and_screens_their_suspects_first_without_over
     assert report["mismatch"]["indicators"]["impact_x_m"]["simulated"] != found[1]["simulated"]  # its own kept
     assert report["screening_order"] == ["contact_plasticity", "rail_pad_degradation"]
     assert report["signatures"]["contact_plasticity"]["suspected_by_comparator"] == ["impact_g_mean"]
-    # the residual suspects plasticity, the degraded pads fit far better: the fit decides
-    assert report["mechanism"] == "rail_pad_degradation"
+    # the residual suspects plasticity, the degraded pads fit far better: the fit decides the ranking (whether
+    # 48 wheels are enough to accept it is the significance rule's business, tested by the proof cases)
+    assert report["ranking"][0]["mechanism"] == "rail_pad_degradation"
     assert report["ranking"][0]["score"] < report["ranking"][1]["score"]
+    assert report["mechanism"] in ("rail_pad_degradation", "none")
 
 
 def _assessment_inputs():

@@ -58,8 +58,8 @@ def _run_small_diagnosis(folder, effect, plot: bool) -> dict:
     from service.diagnosis.loading import write_recording_from_responses
     from service.diagnosis.proof import simulate_period
 
-    baseline = simulate_period(n_wheels=24, seed=21, window_s=(-0.008, 0.06), crossing_id="XO-TEST-1")
-    under_test = simulate_period(effect, n_wheels=24, seed=22, window_s=(-0.008, 0.06), crossing_id="XO-TEST-1")
+    baseline = simulate_period(n_wheels=48, seed=21, window_s=(-0.008, 0.06), crossing_id="XO-TEST-1")
+    under_test = simulate_period(effect, n_wheels=48, seed=22, window_s=(-0.008, 0.06), crossing_id="XO-TEST-1")
     write_recording_from_responses(folder / "baseline.mcap", baseline, seed=1)
     write_recording_from_responses(folder / "under_test.mcap", under_test, seed=2,
                                    start_time_ns=1_790_100_000_000_000_000)
