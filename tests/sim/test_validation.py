@@ -46,9 +46,12 @@ def test_seed000_car_bogie_and_wheel_levels_agree_on_the_impact(facing):
 
 
 @pytest.mark.xfail(strict=False, reason=(
-    "measured 0.205 m, 0.016 m short of the fatigue area 0.221-0.249 m: our largest sensor |a_z| comes ~8 mm "
-    "after the start of the load transfer (transition 0.197-0.224 m), the seed's after its end (0.227 -> 0.231 m); "
-    "moving our transfer later to reach it puts the transition region past the seed's 0.227 m (docs/geometry.md)"))
+    "measured 0.205 m, 0.016 m short of the fatigue area 0.221-0.249 m: our sensor has two peaks, the nose-contact "
+    "onset (43.2 g at 0.205 m, inside the transition 0.197-0.224 m) and the wing release (25.6 g at 0.236 m); the "
+    "seed's impact is the wing-release kind (0.231 m, after its 0.227 m end, seed 000 3.3.1). Only a 15 mm sliver of "
+    "the wing-elevation ramp end (0.19-0.20 m) makes the second peak win (34.3 vs 33.6 g) with the other figures kept; "
+    "not adopted as a knife-edge tuning; other designs move the transition past 0.227 m (docs/validation.md, "
+    "'Facing impact location: two sensor peaks')"))
 def test_seed000_facing_impact_location_inside_fatigue_area(facing):
     assert 0.221 <= facing["impact_x_m"] <= 0.249
 
@@ -89,6 +92,34 @@ def test_seed000_facing_brief_loss_of_contact(facing):
     assert facing["contact_loss_m"]
 
 
+def test_seed000_facing_sensor_has_the_onset_and_the_wing_release_peaks():
+    """The reason the location xfails (docs/validation.md, "two sensor peaks"): the largest |a_z| is the
+    nose-contact onset inside the transition; a second peak follows the wing release after the transition's
+    end, where the seed's impact is (0.231 m). Measured: 43.2 g at 0.205 m and 25.6 g at 0.236 m."""
+    from sim.simulation import SimulationOptions, simulate
+
+    r = simulate(SimulationOptions())
+    d = r.to_dict()
+    lo, hi = d["transition_region_m"]
+    a = np.abs(r.sensor_vertical_g)
+    x = r.wheel_x_m
+    assert lo <= d["impact_x_m"] <= hi
+    after = (x > hi) & (x < hi + 0.03)
+    second = float(a[after].max())
+    assert 0.4 * d["impact_g"] <= second < d["impact_g"]
+
+
+def test_design_sweep_default_design_gives_the_default_figures(facing, trailing):
+    """sim.outputs_design_sweep with no change reproduces the default case (same surface via a profiles document)."""
+    from sim.outputs_design_sweep import design_figures
+
+    r = design_figures()
+    assert r["facing"]["impact_x_m"] == pytest.approx(facing["impact_x_m"], abs=1e-4)
+    assert r["facing"]["impact_g"] == pytest.approx(facing["impact_g"], abs=0.1)
+    assert r["trailing"]["impact_g"] == pytest.approx(trailing["impact_g"], abs=0.1)
+    assert r["facing"]["transition_region_m"] == facing["transition_region_m"]
+
+
 # ---------------------------------------------------------------- seed 000 §4, 1:9 trailing, designed
 
 def test_seed000_trailing_transition_region(trailing):
@@ -100,7 +131,8 @@ def test_seed000_trailing_transition_region(trailing):
 @pytest.mark.xfail(strict=False, reason=(
     "measured 69 g at 0.211 m; seed 95 g (within 20 %: 76-114 g). The gentle version-2 nose that brings the facing "
     "impact to the seed's 235 kN gives a trailing/facing ratio of 1.6 (seed: 95 g against a facing MBS value above "
-    "the 47 g mean); a steeper nose reaching 76 g trailing pushes facing past 270 kN (docs/geometry.md)"))
+    "the 47 g mean); a steeper nose reaching 76 g trailing pushes facing past 270 kN or the facing transition past "
+    "0.227 m (102-design grid, docs/validation.md)"))
 def test_seed000_trailing_impact(trailing):
     assert trailing["impact_g"] == pytest.approx(95.0, rel=0.2)
 
@@ -150,8 +182,9 @@ def test_seed002_anti_sleeper_mode_matches_the_linearised_model(gws_rigid):
     "half the 244 kg sleeper on half the 90 MN/m ballast; half the wheelset), which keeps the 38 Hz full-track "
     "mode; the anti-sleeper mode then depends on the Hertz stiffness in series: 392 Hz at k_H = 1.08 GN/m "
     "(our UK 1:9.25 nose, the ASSUMED 98 kN wheel load), 420-450 Hz needs 1.35-1.6 GN/m, 629 Hz with a rigid "
-    "contact. Seed 002's contact stiffness and wheel load (its in-service crossing, its vehicle) are not "
-    "published, so they were not tuned (docs/validation.md)"))
+    "contact. Seed 002 states no Hertz constant, wheel or rail radius (only 'UIC54', 54E1-195-1:9) and no wheel "
+    "load (checked, docs/validation.md); its crossing type, our designed 1:9 54E1, gives 370-384 Hz at the impact "
+    "and 415 Hz on the full-width nose: nothing of seed 002 left unused would reach 420 Hz"))
 def test_seed002_anti_sleeper_mode_420_450_hz(gws_rigid):
     f, g, _, _ = gws_rigid
     peak = peak_near(f, g, 200.0, 600.0, 0.005)
