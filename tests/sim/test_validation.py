@@ -87,7 +87,9 @@ def test_seed000_facing_wheel_drop_is_below_kinematic_and_in_the_transition(faci
 @pytest.mark.xfail(strict=False, reason=(
     "measured: no loss of contact. Seed 000 Fig 19 (MBS) loses contact briefly near CC, DD and EE-1; the "
     "gentle version-2 nose ramp (docs/geometry.md) no longer throws the wheel (version 1 did, 0.275-0.392 m), "
-    "and our smooth spline sections have no abrupt section-to-section changes"))
+    "and our smooth spline sections have no abrupt section-to-section changes. The total force does dip at the "
+    "seed's three places, not to zero: 33.9 kN at x = -0.355 m (CC-knuckle), 42.0 kN at 0.042 m (DD), 28.8 kN at "
+    "0.738 m (past EE-1), against the 98 kN static load"))
 def test_seed000_facing_brief_loss_of_contact(facing):
     assert facing["contact_loss_m"]
 
