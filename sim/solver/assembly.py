@@ -31,15 +31,42 @@ class Assembled:
 def solve_gap_m(rise_m: np.ndarray, hertz: np.ndarray, load_N: float) -> float:
     """g with sum_p C_p max(0, rise_p + g)^1.5 = load (bisection; rise in m)."""
     finite = np.isfinite(rise_m)
-    top = np.max(rise_m[finite])
-    lo, hi = -top, -top + (load_N / max(np.max(hertz[finite]), 1.0)) ** (2 / 3) + 1e-6
-    for _ in range(80):
+    lo, hi = _gap_bracket_m(rise_m[finite], hertz[finite], load_N)
+    for _ in range(_GAP_BISECTIONS):
         mid = 0.5 * (lo + hi)
         d = np.clip(rise_m[finite] + mid, 0, None)
         if np.sum(hertz[finite] * d**1.5) > load_N:
             hi = mid
         else:
             lo = mid
+    return 0.5 * (lo + hi)
+
+
+_GAP_BISECTIONS = 80
+
+
+def _gap_bracket_m(rise_m: np.ndarray, hertz: np.ndarray, load_N: float) -> tuple[float, float]:
+    top = np.max(rise_m)
+    return -top, -top + (load_N / max(np.max(hertz), 1.0)) ** (2 / 3) + 1e-6
+
+
+def solve_gaps_m(rise_m: np.ndarray, hertz: np.ndarray, load_N: float) -> np.ndarray:
+    """:func:`solve_gap_m` for every wheel of ``rise_m`` (B, P) at once: the same bisection, elementwise.
+
+    Two parts (wing, nose) sum the same way in either form; other part counts
+    go wheel by wheel so that the result stays the scalar function's.
+    """
+    if rise_m.shape[1] != 2 or not np.isfinite(rise_m).all():
+        return np.array([solve_gap_m(r, c, load_N) for r, c in zip(rise_m, hertz)])
+    brackets = [_gap_bracket_m(r, c, load_N) for r, c in zip(rise_m, hertz)]
+    lo = np.array([b[0] for b in brackets])
+    hi = np.array([b[1] for b in brackets])
+    for _ in range(_GAP_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        d = np.clip(rise_m + mid[:, None], 0, None)
+        over = np.sum(hertz * d**1.5, axis=1) > load_N
+        hi = np.where(over, mid, hi)
+        lo = np.where(over, lo, mid)
     return 0.5 * (lo + hi)
 
 
@@ -67,10 +94,7 @@ def assemble(track: TrackModel, vehicle: VehicleModel, x_sub_m: np.ndarray, rise
     load = float(vehicle.static_wheel_loads_N[0])
     supports = [ExplicitSupport(row=np.concatenate([s.row, np.zeros(nv)]), stiffness_N_per_m=s.stiffness_N_per_m,
                                 damping_Ns_per_m=s.damping_Ns_per_m, gap_m=s.gap_m, name=s.name) for s in supports]
-    B = rise_m.shape[1]
-    q0 = np.zeros((B, n))
-    for b in range(B):
-        q0[b] = _static_state(track, vehicle, K, f, rows[0], rise_m[0, b], hertz[0, b], load, supports, lead)
+    q0 = _static_states(track, vehicle, K, f, rows[0], rise_m[0], hertz[0], load, supports, lead)
     system = CoupledSystem(
         mass=M, damping=C, stiffness=K, force_const_N=f, contact_rows=rows, rise_m=rise_m,
         hertz_N_per_m15=hertz, q0=q0, observers={}, supports=supports,
@@ -79,8 +103,12 @@ def assemble(track: TrackModel, vehicle: VehicleModel, x_sub_m: np.ndarray, rise
                      static_load_N=load)
 
 
-def _static_state(track, vehicle, K, f, row0, rise0, hertz0, load, supports, lead):
-    """Static equilibrium with the leading wheel at its start position (the vehicle layout is isostatic)."""
+def _static_states(track, vehicle, K, f, row0, rise0, hertz0, load, supports, lead):
+    """Static equilibrium (B, n) of every wheel at its start position (the vehicle layout is isostatic).
+
+    The track deflection under the static load is the same for every wheel;
+    the wheels differ only in their contact gap.
+    """
     nt = track.n
     n = K.shape[0]
     Kt = track.stiffness.copy()
@@ -98,14 +126,15 @@ def _static_state(track, vehicle, K, f, row0, rise0, hertz0, load, supports, lea
             break
         active = new
     rail_u = row0[:nt] @ qt
-    gap = solve_gap_m(rise0, hertz0, load)
-    q = np.zeros(n)
-    q[:nt] = qt
-    q[lead] = rail_u - gap
     fixed = {lead} | {nt + d for d in vehicle.wheel_dofs[1:]}
     free = [i for i in range(nt, n) if i not in fixed]
     fixed_idx = sorted(fixed)
     Kff = K[np.ix_(free, free)]
-    rhs = f[free] - K[np.ix_(free, fixed_idx)] @ q[fixed_idx]
-    q[free] = np.linalg.solve(Kff, rhs)
+    K_free_fixed = K[np.ix_(free, fixed_idx)]
+    q = np.zeros((len(rise0), n))
+    for b, gap in enumerate(solve_gaps_m(rise0, hertz0, load)):
+        q[b, :nt] = qt
+        q[b, lead] = rail_u - gap
+        rhs = f[free] - K_free_fixed @ q[b, fixed_idx]
+        q[b, free] = np.linalg.solve(Kff, rhs)
     return q

@@ -33,6 +33,10 @@ def _blas_controller():
     return ThreadpoolController()
 
 
+# Above this batch size the array Newton (:meth:`HHTSolver._solve_batch`) is faster than the float loop.
+_PAIRS_MAX_BATCH = 24
+
+
 @dataclass
 class IntegrationResult:
     time_s: np.ndarray                 # (n_out + 1,)
@@ -122,95 +126,109 @@ class HHTSolver:
             raise ParameterError(f"contact rows cover {system.contact_rows.shape[0] - 1} sub-steps, need {n_sub}")
         n, B = system.n, system.batch
         P, q_const, Ainv = self.transition(system)
-        Pt = np.ascontiguousarray(P.T)
         R = self._response_rows(Ainv, system.contact_rows)           # (n_sub+1, 3n)
         W = system.contact_rows
         G = (1 + self.alpha) * (W * R[:, :n]).sum(axis=1)            # (n_sub+1,)
-        c_new = 1 + self.alpha
-        c_old = self.alpha
-        sup_rows = np.array([s.row for s in system.supports]).reshape(len(system.supports), n)
-        sup_R = self._response_rows(Ainv, sup_rows) if system.supports else None
-        sup_k = np.array([s.stiffness_N_per_m for s in system.supports])
-        sup_c = np.array([s.damping_Ns_per_m for s in system.supports])
-        sup_gap = np.array([s.gap_m for s in system.supports])
+        sup = None
+        if system.supports:
+            sup_rows = np.array([s.row for s in system.supports]).reshape(len(system.supports), n)
+            sup = (sup_rows, self._response_rows(Ainv, sup_rows),
+                   np.array([s.stiffness_N_per_m for s in system.supports]),
+                   np.array([s.damping_Ns_per_m for s in system.supports]),
+                   np.array([s.gap_m for s in system.supports]))
         obs_names = list(system.observers)
         O = np.array([system.observers[k] for k in obs_names]).reshape(len(obs_names), 3 * n).T  # (3n, k)
 
         s = self.initial_state(system)
         rise = system.rise_m
         hertz = system.hertz_N_per_m15
-        Pn = rise.shape[2]
-        lam = np.array([self._hertz_total(rise[0, i], hertz[0, i], s[i, :n] @ W[0]) for i in range(B)])
+        lam_N = np.empty((n_sub + 1, B))     # contact force of every sub-step
+        lam_N[0] = [self._hertz_total(rise[0, i], hertz[0, i], s[i, :n] @ W[0]) for i in range(B)]
         out_obs = np.empty((n_out + 1, B, len(obs_names)))
-        out_parts = np.zeros((n_out + 1, B, Pn))
-        out_gap = np.empty((n_out + 1, B))
-        out_fmax = np.zeros((n_out + 1, B))
+        d0_out = np.empty((n_out + 1, B))    # predictor gap (before the contact force) at the output steps
         out_obs[0] = s @ O
-        out_gap[0] = s[:, :n] @ W[0]
-        g0 = out_gap[0]
-        out_parts[0] = hertz[0] * np.clip(rise[0] + g0[:, None], 0, None) ** 1.5
-        out_fmax[0] = lam
-        if B == 1:
-            sup = (sup_rows, sup_R, sup_k, sup_c, sup_gap) if system.supports else None
-            self._loop_single(P, q_const, R, W, G, s, lam, rise, hertz, O, out_obs, out_parts, out_gap, out_fmax,
-                              sup)
-            time = np.arange(n_out + 1) * self.output_step_s
-            observed = {name: out_obs[:, :, i] for i, name in enumerate(obs_names)}
-            return IntegrationResult(time_s=time, observed=observed, contact_force_N=out_parts, gap_m=out_gap,
-                                     max_contact_force_N=out_fmax)
-        scalar = B == 1
-        fmax = np.zeros(B)
-        for k in range(1, n_sub + 1):
+        d0_out[0] = s[:, :n] @ W[0]
+        loop = self._loop_single if B == 1 else self._loop_batch
+        loop(P, q_const, R, W, G, s, rise, hertz, O, lam_N, out_obs, d0_out, sup)
+
+        # Everything below is elementwise on the recorded sub-step values: the same numbers as
+        # computing it inside the loop, without a dozen small array operations per step.
+        k_out = np.arange(S, n_sub + 1, S)
+        out_gap = np.empty((n_out + 1, B))
+        out_gap[0] = d0_out[0]
+        out_gap[1:] = d0_out[1:] - G[k_out][:, None] * lam_N[k_out]
+        out_parts = np.empty((n_out + 1, B, rise.shape[2]))
+        k_all = np.concatenate([[0], k_out])
+        out_parts[:] = hertz[k_all] * np.clip(rise[k_all] + out_gap[:, :, None], 0, None) ** 1.5
+        out_fmax = np.empty((n_out + 1, B))
+        out_fmax[0] = lam_N[0]
+        out_fmax[1:] = lam_N[1:].reshape(n_out, S, B).max(axis=1)
+        time = np.arange(n_out + 1) * self.output_step_s
+        observed = {name: out_obs[:, :, i] for i, name in enumerate(obs_names)}
+        return IntegrationResult(time_s=time, observed=observed, contact_force_N=out_parts, gap_m=out_gap,
+                                 max_contact_force_N=out_fmax)
+
+    def _loop_batch(self, P, q_const, R, W, G, s, rise, hertz, O, lam_N, out_obs, d0_out, supports):
+        """Step ``s`` (B, 3n); fills ``lam_N[1:]``, ``out_obs[1:]`` and ``d0_out[1:]``."""
+        n = W.shape[1]
+        S = self.substeps
+        c_new, c_old = 1 + self.alpha, self.alpha
+        Pt = np.ascontiguousarray(P.T)
+        pairs = rise.shape[2] == 2 and rise.shape[1] <= _PAIRS_MAX_BATCH
+        if pairs:
+            solve = self._solve_pairs
+            rise_l, hertz_l, G_l = rise.tolist(), hertz.tolist(), G.tolist()
+            lam_l = lam_N[0].tolist()
+        else:
+            solve = self._solve_batch
+        lam = lam_N[0]
+        if supports is not None:
+            sup_rows, sup_R, sup_k, sup_c, sup_gap = supports
+        for k in range(1, len(G)):
             s_pred = s @ Pt
             s_pred += q_const
             if c_old:
-                s_pred += (c_old * lam)[:, None] * R[k - 1][None, :]
-            if system.supports:
+                s_pred += np.multiply.outer(c_old * lam, R[k - 1])
+            if supports is not None:
                 u_s = s[:, :n] @ sup_rows.T
                 v_s = s[:, n:2 * n] @ sup_rows.T
                 pen = -(u_s + sup_gap)
                 F = np.where(pen > 0, np.maximum(0.0, sup_k * pen - sup_c * v_s), 0.0)
                 s_pred += F @ sup_R
             d0 = s_pred[:, :n] @ W[k]
-            Gk = G[k]
-            if scalar:
-                lam_k = self._solve_scalar(rise[k, 0].tolist(), hertz[k, 0].tolist(), float(d0[0]), Gk, float(lam[0]))
-                lam = np.array([lam_k])
+            if pairs:
+                lam_l = solve(rise_l[k], hertz_l[k], d0.tolist(), G_l[k], lam_l)
+                lam_N[k] = lam_l
             else:
-                lam = self._solve_batch(rise[k], hertz[k], d0, Gk, lam)
+                lam_N[k] = solve(rise[k], hertz[k], d0, G[k], lam)
+            lam = lam_N[k]
             s = s_pred
-            s -= (c_new * lam)[:, None] * R[k][None, :]
-            np.maximum(fmax, lam, out=fmax)
+            s -= np.multiply.outer(c_new * lam, R[k])
             if k % S == 0:
                 j = k // S
                 out_obs[j] = s @ O
-                g = d0 - Gk * lam
-                out_gap[j] = g
-                out_parts[j] = hertz[k] * np.clip(rise[k] + g[:, None], 0, None) ** 1.5
-                out_fmax[j] = fmax
-                fmax = np.zeros(B)
-        time = np.arange(n_out + 1) * self.output_step_s
-        observed = {name: out_obs[:, :, i] for i, name in enumerate(obs_names)}
-        return IntegrationResult(time_s=time, observed=observed, contact_force_N=out_parts, gap_m=out_gap,
-                                 max_contact_force_N=out_fmax)
+                d0_out[j] = d0
 
-    def _loop_single(self, P, q_const, R, W, G, s, lam, rise, hertz, O, out_obs, out_parts, out_gap, out_fmax,
-                     supports=None):
+    def _loop_single(self, P, q_const, R, W, G, s, rise, hertz, O, lam_N, out_obs, d0_out, supports):
         """The same recursion for one wheel, on 1-D vectors and floats."""
         n = W.shape[1]
         S = self.substeps
         c_new, c_old = 1 + self.alpha, self.alpha
+        tol, max_newton = self.newton_tol_N, self.max_newton
         Pc = np.ascontiguousarray(P)
         s = s[0].copy()
-        lam = float(lam[0])
+        lam = float(lam_N[0, 0])
+        pairs = rise.shape[2] == 2
         rise_l = rise[:, 0, :].tolist()
         hertz_l = hertz[:, 0, :].tolist()
         G_l = G.tolist()
-        solve = self._solve_scalar
-        fmax = 0.0
+        lams = [lam]
+        d0s = []
         Ot = np.ascontiguousarray(O.T)
+        obs = out_obs[:, 0]
         if supports is not None:
             sup_rows, sup_R, sup_k, sup_c, sup_gap = supports
+        sqrt = math.sqrt
         for k in range(1, len(G_l)):
             s_pred = Pc.dot(s)
             s_pred += q_const
@@ -225,19 +243,45 @@ class HHTSolver:
                     s_pred += F.dot(sup_R)
             d0 = float(s_pred[:n].dot(W[k]))
             Gk = G_l[k]
-            lam = solve(rise_l[k], hertz_l[k], d0, Gk, lam)
+            if pairs:
+                # _solve_scalar for two parts, unrolled (the same operations in the same order)
+                (rise_a, rise_b), (ca, cb) = rise_l[k], hertz_l[k]
+                da = rise_a + d0
+                db = rise_b + d0
+                if da > 0.0 or db > 0.0:
+                    G15 = 1.5 * Gk
+                    for _ in range(max_newton):
+                        gl = Gk * lam
+                        t = da - gl
+                        if t > 0.0:
+                            st = sqrt(t)
+                            phi = ca * t * st
+                            dphi = ca * st
+                        else:
+                            phi = dphi = 0.0
+                        t = db - gl
+                        if t > 0.0:
+                            st = sqrt(t)
+                            phi += cb * t * st
+                            dphi += cb * st
+                        step = (lam - phi) / (1.0 + G15 * dphi)
+                        lam -= step
+                        if -tol < step < tol:
+                            break
+                    if lam < 0.0:
+                        lam = 0.0
+                else:
+                    lam = 0.0
+            else:
+                lam = self._solve_scalar(rise_l[k], hertz_l[k], d0, Gk, lam)
             s = s_pred
             s -= (c_new * lam) * R[k]
-            if lam > fmax:
-                fmax = lam
+            lams.append(lam)
             if k % S == 0:
-                j = k // S
-                out_obs[j, 0] = Ot.dot(s)
-                g = d0 - Gk * lam
-                out_gap[j, 0] = g
-                out_parts[j, 0] = [c * max(r + g, 0.0) ** 1.5 for r, c in zip(rise_l[k], hertz_l[k])]
-                out_fmax[j, 0] = fmax
-                fmax = 0.0
+                obs[k // S] = Ot.dot(s)
+                d0s.append(d0)
+        lam_N[1:, 0] = lams[1:]
+        d0_out[1:, 0] = d0s
 
     def _solve_scalar(self, rise, hertz, d0, G, lam):
         """Newton on lambda - sum C (rise + d0 - G lambda)^1.5 = 0 (floats, one wheel)."""
@@ -260,6 +304,52 @@ class HHTSolver:
             if abs(step) < tol:
                 break
         return max(lam, 0.0)
+
+    def _solve_pairs(self, rise, hertz, d0, G, lam):
+        """:meth:`_solve_batch` for two parts on lists (B of (rise_a, rise_b), ...), same iterates.
+
+        Every active wheel takes Newton steps until the largest step of the
+        batch is below the tolerance, as in the array version; on the few
+        floats of a small batch, plain float arithmetic is several times
+        faster than numpy's per-call overhead.
+        """
+        tol = self.newton_tol_N
+        out = [0.0] * len(d0)
+        active = []
+        for b, ((rise_a, rise_b), d, (ca, cb)) in enumerate(zip(rise, d0, hertz)):
+            da = rise_a + d
+            db = rise_b + d
+            if da > 0.0 or db > 0.0:
+                active.append((b, da, db, ca, cb))
+                out[b] = lam[b]
+        if not active:
+            return out
+        sqrt = math.sqrt
+        G15 = 1.5 * G
+        for _ in range(self.max_newton):
+            largest = 0.0
+            for b, da, db, ca, cb in active:
+                lam_b = out[b]
+                gl = G * lam_b
+                t = da - gl
+                if t > 0.0:
+                    st = sqrt(t)
+                    phi = ca * t * st
+                    dphi = ca * st
+                else:
+                    phi = dphi = 0.0
+                t = db - gl
+                if t > 0.0:
+                    st = sqrt(t)
+                    phi += cb * t * st
+                    dphi += cb * st
+                step = (lam_b - phi) / (1.0 + G15 * dphi)
+                out[b] = lam_b - step
+                if step > largest or -step > largest:
+                    largest = abs(step)
+            if largest < tol:
+                break
+        return [x if x > 0.0 else 0.0 for x in out]
 
     def _solve_batch(self, rise, hertz, d0, G, lam):
         d = rise + d0[:, None]
