@@ -176,11 +176,12 @@ class HHTSolver:
         Pt = np.ascontiguousarray(P.T)
         pairs = rise.shape[2] == 2 and rise.shape[1] <= _PAIRS_MAX_BATCH
         if pairs:
-            solve = self._solve_pairs
-            rise_l, hertz_l, G_l = rise.tolist(), hertz.tolist(), G.tolist()
+            # flat float lists (a nested (n_sub, B, 2) list costs more to build than the whole Newton)
+            B = rise.shape[1]
+            rise_a, rise_b = rise[:, :, 0].ravel().tolist(), rise[:, :, 1].ravel().tolist()
+            hertz_a, hertz_b = hertz[:, :, 0].ravel().tolist(), hertz[:, :, 1].ravel().tolist()
+            G_l = G.tolist()
             lam_l = lam_N[0].tolist()
-        else:
-            solve = self._solve_batch
         lam = lam_N[0]
         if supports is not None:
             sup_rows, sup_R, sup_k, sup_c, sup_gap = supports
@@ -197,10 +198,12 @@ class HHTSolver:
                 s_pred += F @ sup_R
             d0 = s_pred[:, :n] @ W[k]
             if pairs:
-                lam_l = solve(rise_l[k], hertz_l[k], d0.tolist(), G_l[k], lam_l)
+                i, j = k * B, k * B + B
+                lam_l = self._solve_pairs(rise_a[i:j], rise_b[i:j], hertz_a[i:j], hertz_b[i:j], d0.tolist(), G_l[k],
+                                          lam_l)
                 lam_N[k] = lam_l
             else:
-                lam_N[k] = solve(rise[k], hertz[k], d0, G[k], lam)
+                lam_N[k] = self._solve_batch(rise[k], hertz[k], d0, G[k], lam)
             lam = lam_N[k]
             s = s_pred
             s -= np.multiply.outer(c_new * lam, R[k])
@@ -219,8 +222,12 @@ class HHTSolver:
         s = s[0].copy()
         lam = float(lam_N[0, 0])
         pairs = rise.shape[2] == 2
-        rise_l = rise[:, 0, :].tolist()
-        hertz_l = hertz[:, 0, :].tolist()
+        if pairs:
+            rise_a, rise_b = rise[:, 0, 0].tolist(), rise[:, 0, 1].tolist()
+            hertz_a, hertz_b = hertz[:, 0, 0].tolist(), hertz[:, 0, 1].tolist()
+        else:
+            rise_l = rise[:, 0, :].tolist()
+            hertz_l = hertz[:, 0, :].tolist()
         G_l = G.tolist()
         lams = [lam]
         d0s = []
@@ -245,9 +252,9 @@ class HHTSolver:
             Gk = G_l[k]
             if pairs:
                 # _solve_scalar for two parts, unrolled (the same operations in the same order)
-                (rise_a, rise_b), (ca, cb) = rise_l[k], hertz_l[k]
-                da = rise_a + d0
-                db = rise_b + d0
+                ca, cb = hertz_a[k], hertz_b[k]
+                da = rise_a[k] + d0
+                db = rise_b[k] + d0
                 if da > 0.0 or db > 0.0:
                     G15 = 1.5 * Gk
                     for _ in range(max_newton):
@@ -305,8 +312,8 @@ class HHTSolver:
                 break
         return max(lam, 0.0)
 
-    def _solve_pairs(self, rise, hertz, d0, G, lam):
-        """:meth:`_solve_batch` for two parts on lists (B of (rise_a, rise_b), ...), same iterates.
+    def _solve_pairs(self, rise_a, rise_b, hertz_a, hertz_b, d0, G, lam):
+        """:meth:`_solve_batch` for two parts (a, b) on float lists of the B wheels, same iterates.
 
         Every active wheel takes Newton steps until the largest step of the
         batch is below the tolerance, as in the array version; on the few
@@ -316,9 +323,9 @@ class HHTSolver:
         tol = self.newton_tol_N
         out = [0.0] * len(d0)
         active = []
-        for b, ((rise_a, rise_b), d, (ca, cb)) in enumerate(zip(rise, d0, hertz)):
-            da = rise_a + d
-            db = rise_b + d
+        for b, (ra, rb, d, ca, cb) in enumerate(zip(rise_a, rise_b, d0, hertz_a, hertz_b)):
+            da = ra + d
+            db = rb + d
             if da > 0.0 or db > 0.0:
                 active.append((b, da, db, ca, cb))
                 out[b] = lam[b]
