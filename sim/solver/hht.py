@@ -33,8 +33,9 @@ def _blas_controller():
     return ThreadpoolController()
 
 
-# Above this batch size the array Newton (:meth:`HHTSolver._solve_batch`) is faster than the float loop.
-_PAIRS_MAX_BATCH = 24
+# Above this batch size the array Newton (:meth:`HHTSolver._solve_batch`) is faster than the float loop
+# (measured crossover 50-60 wheels of two parts).
+_PAIRS_MAX_BATCH = 48
 
 
 @dataclass
@@ -359,20 +360,24 @@ class HHTSolver:
         return [x if x > 0.0 else 0.0 for x in out]
 
     def _solve_batch(self, rise, hertz, d0, G, lam):
+        """Newton for every wheel of the batch at once (arrays (B, P)); all iterate until the largest step converges."""
         d = rise + d0[:, None]
         lam = lam.copy()
-        active = np.max(d, axis=1) > 0.0
-        lam[~active] = 0.0
-        if not active.any():
+        inactive = ~(d.max(axis=1) > 0.0)
+        if inactive.all():
+            lam[:] = 0.0
             return lam
+        lam[inactive] = 0.0
+        G15 = 1.5 * G
+        add, maximum, sqrt = np.add.reduce, np.maximum, np.sqrt
         for _ in range(self.max_newton):
-            t = np.clip(d - G * lam[:, None], 0.0, None)
-            st = np.sqrt(t)
-            phi = np.sum(hertz * t * st, axis=1)
-            dphi = np.sum(hertz * st, axis=1)
-            step = (lam - phi) / (1.0 + 1.5 * G * dphi)
-            step[~active] = 0.0
+            t = maximum(d - G * lam[:, None], 0.0)
+            st = sqrt(t)
+            phi = add(hertz * t * st, axis=1)
+            dphi = add(hertz * st, axis=1)
+            step = (lam - phi) / (1.0 + G15 * dphi)
+            step[inactive] = 0.0
             lam -= step
-            if np.max(np.abs(step)) < self.newton_tol_N:
+            if abs(step).max() < self.newton_tol_N:
                 break
-        return np.maximum(lam, 0.0)
+        return maximum(lam, 0.0)

@@ -183,3 +183,21 @@ def test_trailing_is_the_mirror_of_facing():
         P.PARAMETER_SETS["Wei2020_VIRM_54E1"] = original
     np.testing.assert_allclose(out["trailing"][0], out["facing"][0], atol=1e-6 * np.abs(out["facing"][0]).max())
     assert out["trailing"][1]["impact_x_m"] == pytest.approx(-out["facing"][1]["impact_x_m"], abs=1e-9)
+
+
+def test_float_newton_of_two_parts_takes_the_array_newtons_iterates():
+    """The small-batch float loop must give the array Newton's numbers exactly (same operations, same order),
+    with wheels out of contact, on one part only and on both parts in one batch."""
+    rng = np.random.default_rng(7)
+    solver = HHTSolver()
+    for _ in range(200):
+        B = int(rng.integers(1, 12))
+        rise = rng.uniform(-2e-4, 1e-4, (B, 2))
+        hertz = rng.uniform(5e10, 2e11, (B, 2))
+        d0 = rng.uniform(-1e-4, 2e-4, B)
+        lam = rng.uniform(0.0, 2e5, B)
+        G = float(rng.uniform(1e-10, 1e-9))
+        expected = solver._solve_batch(rise, hertz, d0, G, lam)
+        got = solver._solve_pairs(rise[:, 0].tolist(), rise[:, 1].tolist(), hertz[:, 0].tolist(),
+                                  hertz[:, 1].tolist(), d0.tolist(), G, lam.tolist())
+        assert np.array_equal(np.array(got), expected)
