@@ -1,22 +1,32 @@
 """Simulator speed: one wheel passage, a 500-wheel Monte Carlo, and the same equations through solve_ivp(Radau).
 
-Run:  /work/venv/bin/python benchmarks/sim.py [--wheels 500] [--skip-radau]
+Run:  /work/venv/bin/python benchmarks/sim.py [--wheels 500] [--skip-radau] [--baseline REV]
 
 Targets (issue 4): one passage (4 m around the TP at 140 km/h, rail-beam track)
 <= 0.1 s on one core; 500 wheels <= 30 s on two cores. Figures are printed,
 never asserted; the Radau baseline is measured in the same run.
+
+``--baseline REV`` (a git revision of this repository) also times the
+diagnosis's evaluation (a 10-wheel batch of the single-wheel vehicle, one
+sub-step, 130 km/h) and the default passage with REV's ``sim`` package, in
+child processes taking turns with the working tree's, and prints the ratio and
+the largest difference of the sensor acceleration.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+# a child measuring another revision gets that revision's package first (see --baseline)
+sys.path.insert(0, os.environ.get("SHM_BENCH_SIM_ROOT", ROOT))
 
 from sim.simulation import SimulationOptions, build_case, run_case, simulate  # noqa: E402
 from sim.solver.assembly import assemble  # noqa: E402
@@ -95,12 +105,76 @@ def radau_passage(rtol: float = 1e-5, atol: float = 1e-9) -> tuple[float, dict, 
                      "status": sol.message}, sensor, ours
 
 
+DIAGNOSIS_LATERAL_MM = np.linspace(-5, 5, 10)
+
+
+def _best_cpu_s(run, repeats: int):
+    """Smallest CPU time of ``repeats`` calls (CPU time: the shared machine's load moves wall time most)."""
+    run()
+    best = None
+    for _ in range(repeats):
+        t0 = time.process_time()
+        out = run()
+        cpu = time.process_time() - t0
+        best = cpu if best is None else min(best, cpu)
+    return best, out
+
+
+def measure_solver(path: str, repeats: int) -> None:
+    """Child of --baseline: time both cases with whichever ``sim`` is first on the path, save to ``path``."""
+    from sim.montecarlo import run_batched
+
+    case = build_case(SimulationOptions(vehicle="wheel", substeps=1, x_window_m=(-0.45, 2.6), speed_kmh=130))
+    t_diag, res = _best_cpu_s(lambda: run_batched(case, DIAGNOSIS_LATERAL_MM, workers=1), repeats)
+    options = SimulationOptions()
+    t_one, one = _best_cpu_s(lambda: simulate(options), repeats)
+    np.savez(path, diag_s=t_diag, diag_sensor=res[0].observed["sensor_acc"], one_s=t_one,
+             one_sensor=np.asarray(one.sensor_vertical_g))
+
+
+def compare_with_baseline(rev: str, rounds: int = 3, repeats: int = 10) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        base_root = os.path.join(tmp, "baseline")
+        os.makedirs(base_root)
+        archive = subprocess.run(["git", "-C", ROOT, "archive", rev, "sim"], check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", base_root], input=archive, check=True)
+        runs = {"baseline": [], "current": []}
+        for _ in range(rounds):  # take turns, so that a change of load hits both
+            for name, root in (("baseline", base_root), ("current", ROOT)):
+                out = os.path.join(tmp, f"{name}.npz")
+                subprocess.run([sys.executable, os.path.abspath(__file__), "--measure-solver", out,
+                                "--repeats", str(repeats)], check=True, env={**os.environ, "SHM_BENCH_SIM_ROOT": root})
+                runs[name].append(dict(np.load(out)))
+    base, cur = runs["baseline"], runs["current"]
+    g = 9.80665
+    for key, label in (("diag", "diagnosis evaluation (wheel, 10 lateral offsets, 130 km/h, 1 sub-step, -0.45..2.6 m)"),
+                       ("one", "default passage (car, 140 km/h, 2 sub-steps, simulate)")):
+        t_b = min(r[f"{key}_s"] for r in base)
+        t_c = min(r[f"{key}_s"] for r in cur)
+        a, b = base[0][f"{key}_sensor"], cur[0][f"{key}_sensor"]
+        diff = float(np.max(np.abs(a - b)))
+        if key == "diag":
+            diff /= g  # m/s^2 -> g (simulate's sensor is already in g)
+        scale = float(np.max(np.abs(a))) / (g if key == "diag" else 1.0)
+        print(f"{label}: baseline {rev} {t_b * 1e3:.1f} ms, current {t_c * 1e3:.1f} ms CPU per run "
+              f"(best of {rounds}x{repeats}), ratio {t_b / t_c:.2f}x; max |sensor difference| {diff:.2e} g "
+              f"(peak {scale:.1f} g)")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--wheels", type=int, default=500)
     ap.add_argument("--skip-radau", action="store_true")
+    ap.add_argument("--baseline", metavar="REV", help="git revision to time the solver against (same run)")
+    ap.add_argument("--repeats", type=int, default=10)
+    ap.add_argument("--measure-solver", metavar="NPZ", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.measure_solver:
+        measure_solver(args.measure_solver, args.repeats)
+        return 0
     print(f"machine: {os.cpu_count()} cpus, load average {os.getloadavg()[0]:.1f}")
+    if args.baseline:
+        compare_with_baseline(args.baseline, repeats=args.repeats)
     t_one, d = one_passage()
     print(f"one wheel passage (4 m, 140 km/h, rail beam, car, designed 1:9): {t_one:.4f} s wall "
           f"(simulation only {d['elapsed_s']:.4f} s), target <= 0.1 s; impact {d['impact_g']} g at {d['impact_x_m']} m")
