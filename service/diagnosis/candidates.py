@@ -30,6 +30,8 @@ class Candidate:
     # label of the misfit basin a starting point lies in: the best start of each basin is refined, so a
     # shallow basin next to a deep one is not lost to a coarse start (a sleeper ahead of / behind the impact)
     basin: Callable[[dict, dict], str] | None = None
+    # a second scan around the best starts of the first (values of the best, context) -> more starts
+    second_scan: Callable[[dict, dict], list] | None = None
 
     def report_parameters(self, values: dict, context: dict) -> dict:
         out = {k: round(float(v), 4) for k, v in values.items()}
@@ -52,8 +54,10 @@ def _pad_x(context):
 
 
 def _irregularity_x(context):
-    lo, hi = _fatigue(context)
-    return [round(lo - 0.05, 3), round(hi + 0.6, 3)]
+    """From just before the first impacts over 0.7 m: an irregularity spreads the impacts along itself, so the
+    upper end of the fatigue area under test would stretch the range with the effect it is to model."""
+    lo, _ = _fatigue(context)
+    return [round(lo - 0.05, 3), round(lo + 0.65, 3)]
 
 
 def _grid(**axes) -> list[dict]:
@@ -73,9 +77,17 @@ def _irregularity_starts(context):
     if guesses:
         wavelengths = np.concatenate([g * np.exp(np.arange(-4, 5) * IRREGULARITY_SCAN_STEP) for g in guesses])
     else:
-        wavelengths = np.exp(np.arange(np.log(0.035), np.log(0.4), 1.5 * IRREGULARITY_SCAN_STEP))
-    return _grid(wavelength_m=np.unique(np.round(wavelengths, 5)), amplitude_mm=[0.02],
+        wavelengths = np.exp(np.arange(np.log(0.035), np.log(0.4), IRREGULARITY_SCAN_STEP))
+    return _grid(wavelength_m=np.unique(np.round(wavelengths, 5)), amplitude_mm=[0.03],
                  phase_rad=[0.0, 2 * np.pi / 3, 4 * np.pi / 3])
+
+
+def _irregularity_second_scan(best: dict, context) -> list:
+    """Depth and phase around the best wavelength: the response is strongly non-linear in the depth once the
+    wheel loses contact over the irregularity (measured: at 0.081 m the misfit ranges 0.31-1.16 over depths
+    0.045-0.08 mm and six phases), so the first scan's single depth does not find the basin."""
+    return _grid(wavelength_m=[best["wavelength_m"]], amplitude_mm=[0.015, 0.03, 0.045, 0.06, 0.08],
+                 phase_rad=list(np.arange(6) * np.pi / 3))
 
 
 def _flex_starts(context):
@@ -153,6 +165,7 @@ CANDIDATES: dict[str, Candidate] = {
         lambda c: {"x_m": _irregularity_x(c)},
         _irregularity_starts,
         "a fixed-wavelength running-surface irregularity (frequency = speed / wavelength)",
+        second_scan=_irregularity_second_scan,
     ),
     "lateral_wheel_spread": Candidate(
         "lateral_wheel_spread",

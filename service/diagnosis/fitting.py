@@ -82,6 +82,12 @@ def fit_candidate(candidate: Candidate, evaluator: Evaluator, calibrated, contex
         label = candidate.basin(start, context) if candidate.basin else ""
         starts.append((objective(u), u, label))
     starts.sort(key=lambda item: item[0])
+    if candidate.second_scan:
+        for f0, u0, _ in starts[:2]:
+            for start in candidate.second_scan(values_of(u0), context):
+                u = np.array([p.to_unit(np.clip(start[p.name], *p.bounds)) for p in params])
+                starts.append((objective(u), u, ""))
+        starts.sort(key=lambda item: item[0])
     best_f, best_u = starts[0][0], starts[0][1]
     remaining = max(40, max_evaluations - len(starts))
     if candidate.basin:

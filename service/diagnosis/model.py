@@ -1,4 +1,4 @@
-"""Reduced vehicle-crossing model used by the diagnosis to evaluate candidates fast.
+"""Reduced vehicle-crossing model: the second model form of the diagnosis' robustness checks.
 
 A moving-track model in the manner of seed 002 section 2 (Fig. 2a): one
 wheel (half wheelset, optionally with a flexible bending mode), Hertz
@@ -9,12 +9,15 @@ impact is where the nose takes the load. The output is the vertical
 acceleration the crossing accelerometer sees (gain, distance decay and the
 mounting low-pass cut-off), sampled at the recording rate.
 
-Why not the full MBS of ``sim``: the diagnosis evaluates ~10^3 candidate
-parameter sets of ~10 wheels each within the benchmark's 120 s, which a
-full MBS cannot do. The physics slots are the same effects (``diagnosis.md``)
-and every effect parameter is relative to the calibrated values, so a
-model-form difference between this model and the data is absorbed by the
-calibration on the baseline (seed 002 section 4: calibrate, then isolate).
+The diagnosis fits with the project's MBS (``mbs_model``: ``sim`` itself).
+This model is another model form — a track moving with the wheel, no
+point fixed in space, its own running-surface shape — so recordings made
+with it test that the diagnosis calibrates on the baseline and relies on
+physical signatures rather than on quirks of its own model
+(``proof.simulate_period(forward="reduced")``,
+``benchmarks/diagnosis_other_model_check.py``). It also serves as a forward
+model itself (``diagnose(..., forward="reduced")``). ``EffectSettings`` is
+the diagnosis' effect description for both forward models.
 
 All quantities SI inside (m, s, N, kg); mm and g only in names that say so.
 Every state array has one entry per simulated wheel: wheels are integrated

@@ -8,8 +8,8 @@ diagnosis takes them in two ways:
 * as indicators of the located mismatch: ``mismatch.indicators["comparator_residuals"]``
   keyed by the residual's indicator (``impact_x_m: {"measured": [lo, hi],
   "simulated": x, ...}``); they sit under their own key because the
-  diagnosis' own ``impact_x_m`` compares with the calibrated reduced model,
-  the comparator's with the designed or worn MBS;
+  diagnosis' own ``impact_x_m`` compares with the MBS calibrated on the
+  baseline, the comparator's with the designed or worn MBS of its parameter set;
 * as a prior on the candidates: the mechanisms a residual suspects are
   screened (fitted) first, in the order the residuals name them, and break
   ties of the penalised score. The prior never overrides the fit-based

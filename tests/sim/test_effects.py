@@ -150,3 +150,40 @@ def test_effects_combine(designed):
                                                        "surface_irregularity", "rail_geometry_wear"]
     assert np.isfinite(combo.sensor_vertical_g).all()
     assert d["impact_g"] != pytest.approx(designed.to_dict()["impact_g"], rel=1e-3)
+
+
+def test_parameter_overrides_replace_the_set_values_and_calibrate_the_contact(designed):
+    """What the diagnosis calibrates (service/diagnosis/mbs_model.py) reaches the model: a shifted running
+    surface moves the impact by the shift; the Hertz factor composes with contact_plasticity's."""
+    base = designed.to_dict()
+    shifted = run(parameter_overrides={"contact": {"x_shift_m": 0.03}}).to_dict()
+    assert shifted["impact_x_m"] == pytest.approx(base["impact_x_m"] + 0.03, abs=0.004)
+    halved = run(parameter_overrides={"contact": {"hertz_factor": 0.5}}).to_dict()
+    plastic = run(("contact_plasticity", {"stiffness_factor": 0.5})).to_dict()
+    assert halved["peak_contact_force_kN"] == pytest.approx(plastic["peak_contact_force_kN"], rel=1e-9)
+    both = run(("contact_plasticity", {"stiffness_factor": 0.5}), parameter_overrides={"contact": {"hertz_factor": 2.0}})
+    assert both.to_dict()["peak_contact_force_kN"] == pytest.approx(base["peak_contact_force_kN"], rel=1e-9)
+    soft = run(parameter_overrides={"track": {"pad_stiffness_N_per_m": 0.3e9}}).to_dict()
+    # softer pads lower the track's rail-on-pad resonance (seed 002 Fig. 10)
+    assert soft["track_characteristic_frequencies_hz"] != base["track_characteristic_frequencies_hz"]
+    with pytest.raises(ParameterError, match="parameter_overrides"):
+        run(parameter_overrides={"track": 1.0})
+
+
+def test_irregularity_phase_moves_the_sine_along_the_crossing():
+    from sim.effects.base import ModelSpec
+
+    x = np.linspace(0.1, 0.6, 501)
+    rise = np.zeros((1, x.size))
+    at_start = ModelSpec(parameters={})
+    make_effect("surface_irregularity", wavelength_m=0.08, amplitude_mm=0.1, x_m=(0.1, 0.6)).apply(at_start)
+    quarter = ModelSpec(parameters={})
+    make_effect("surface_irregularity", wavelength_m=0.08, amplitude_mm=0.1, x_m=(0.1, 0.6), phase_rad=np.pi / 2,
+                phase_x_m=0.1).apply(quarter)
+    a = at_start.rise_modifiers[0](x, ("nose",), rise)[0]
+    b = quarter.rise_modifiers[0](x, ("nose",), rise)[0]
+    # a quarter period of phase is the same sine 20 mm earlier (inside the taper-free middle)
+    mid = (x > 0.25) & (x < 0.45)
+    shifted = np.interp(x[mid] + 0.02, x, a)
+    np.testing.assert_allclose(b[mid], shifted, atol=2e-3)
+    assert np.abs(b[mid] - a[mid]).max() > 0.05
