@@ -38,7 +38,6 @@ from scipy.optimize import minimize, minimize_scalar
 
 from .candidates import CANDIDATES, Candidate
 from .evaluation import Evaluator
-from .model import TrackVehicleParameters
 
 PENALTY_PER_PARAMETER = 0.04
 NOISE_FACTOR = 3.0
@@ -65,8 +64,8 @@ def penalised(fit_after: float, n_parameters: int) -> float:
     return float(fit_after * (1.0 + PENALTY_PER_PARAMETER * n_parameters))
 
 
-def fit_candidate(candidate: Candidate, evaluator: Evaluator, calibrated: TrackVehicleParameters, context: dict,
-                  max_evaluations: int = 70) -> CandidateFit:
+def fit_candidate(candidate: Candidate, evaluator: Evaluator, calibrated, context: dict,
+                  max_evaluations: int = 45) -> CandidateFit:
     params = candidate.parameters
     context = dict(context, calibrated=calibrated)
     start_evals = evaluator.n_evaluations
@@ -83,6 +82,12 @@ def fit_candidate(candidate: Candidate, evaluator: Evaluator, calibrated: TrackV
         label = candidate.basin(start, context) if candidate.basin else ""
         starts.append((objective(u), u, label))
     starts.sort(key=lambda item: item[0])
+    if candidate.second_scan:
+        for f0, u0, _ in starts[:2]:
+            for start in candidate.second_scan(values_of(u0), context):
+                u = np.array([p.to_unit(np.clip(start[p.name], *p.bounds)) for p in params])
+                starts.append((objective(u), u, ""))
+        starts.sort(key=lambda item: item[0])
     best_f, best_u = starts[0][0], starts[0][1]
     remaining = max(40, max_evaluations - len(starts))
     if candidate.basin:

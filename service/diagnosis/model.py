@@ -1,4 +1,4 @@
-"""Reduced vehicle-crossing model used by the diagnosis to evaluate candidates fast.
+"""Reduced vehicle-crossing model: the second model form of the diagnosis' robustness checks.
 
 A moving-track model in the manner of seed 002 section 2 (Fig. 2a): one
 wheel (half wheelset, optionally with a flexible bending mode), Hertz
@@ -9,12 +9,15 @@ impact is where the nose takes the load. The output is the vertical
 acceleration the crossing accelerometer sees (gain, distance decay and the
 mounting low-pass cut-off), sampled at the recording rate.
 
-Why not the full MBS of ``sim``: the diagnosis evaluates ~10^3 candidate
-parameter sets of ~10 wheels each within the benchmark's 120 s, which a
-full MBS cannot do. The physics slots are the same effects (``diagnosis.md``)
-and every effect parameter is relative to the calibrated values, so a
-model-form difference between this model and the data is absorbed by the
-calibration on the baseline (seed 002 section 4: calibrate, then isolate).
+The diagnosis fits with the project's MBS (``mbs_model``: ``sim`` itself).
+This model is another model form — a track moving with the wheel, no
+point fixed in space, its own running-surface shape — so recordings made
+with it test that the diagnosis calibrates on the baseline and relies on
+physical signatures rather than on quirks of its own model
+(``proof.simulate_period(forward="reduced")``,
+``benchmarks/diagnosis_other_model_check.py``). It also serves as a forward
+model itself (``diagnose(..., forward="reduced")``). ``EffectSettings`` is
+the diagnosis' effect description for both forward models.
 
 All quantities SI inside (m, s, N, kg); mm and g only in names that say so.
 Every state array has one entry per simulated wheel: wheels are integrated
@@ -27,6 +30,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.signal import butter, sosfilt
+
+from .fitted import FittedParameter
 
 G = 9.80665
 
@@ -285,6 +290,21 @@ def align_on_impact(sensed_g, x_m, speed_kmh, fs_sim, window_s, sample_rate_hz, 
         start = max(0, -lo)
         histories[i, start:start + seg.size] = seg
     return SimulatedResponses(histories, impact_x, impact_g, np.asarray(speed_kmh), sample_rate_hz, pre, extras or {})
+
+
+DEFAULT = TrackVehicleParameters()
+
+# what the calibration fits when this reduced model is the forward model (robustness checks)
+CALIBRATED = (
+    FittedParameter("ballast_stiffness_N_per_m", (10e6, 200e6), "N/m", log_scale=True),
+    FittedParameter("pad_stiffness_N_per_m", (200e6, 5e9), "N/m", log_scale=True),
+    FittedParameter("hertz_N_per_m15", (2e10, 4e11), "N/m^1.5", log_scale=True),
+    FittedParameter("rail_mass_kg", (40.0, 600.0), "kg", log_scale=True),
+    FittedParameter("sleeper_mass_kg", (40.0, 600.0), "kg", log_scale=True),
+    FittedParameter("sensor_cutoff_hz", (150.0, 4000.0), "Hz", log_scale=True),
+    FittedParameter("geometry_shift_m", (-0.15, 0.25), "m"),
+    FittedParameter("lateral_std_mm", (0.2, 12.0), "mm", log_scale=True),
+)
 
 
 def with_updates(p: TrackVehicleParameters, **changes) -> TrackVehicleParameters:
