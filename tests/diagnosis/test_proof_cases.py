@@ -1,8 +1,9 @@
 """Issue 7 proof: concealed-effect periods, one per mechanism, and a no-effect case (docs/diagnosis.md).
 
-Each period under test is simulated with a hidden crossing, seeds, noise, wheel spread and a speed mix
-other than anything the diagnosis was developed on (service/diagnosis/proof.py); the diagnosis is
-told nothing of the effect. Required: the right mechanism, the main parameter recovered (sleeper
+Each period under test is simulated with the project's MBS (sim) on a hidden crossing, with the full car,
+a finer time step, seeds, noise, wheel spread and a speed mix other than anything the diagnosis was
+developed on (service/diagnosis/proof.py); the diagnosis, which fits with sim itself, is told nothing of
+the effect. Required: the right mechanism, the main parameter recovered (sleeper
 position within one sleeper spacing and gap within 50 %; bending frequency within 15 %; wavelength
 within 15 %; pad stiffness ratio within 0.2; irregularity amplitude within 50 %), and
 fit.after <= fit.before / 2; on two halves of one healthy period, `none`.
@@ -25,10 +26,8 @@ def pool():
         yield executor
 
 
-# Measured (docs/diagnosis.md, proof table): ranked first with wavelength +3.5 %, amplitude -43 %,
-# fit 0.071 -> 0.037, but the drop is under three noise floors (0.0183), so the answer is `none`.
-KNOWN_FAILURES = {"surface_irregularity": "weak irregularity refused by the significance rule "
-                                          "(drop 0.034 < 3 x noise floor 0.0183)"}
+# Cases known not to pass, with the measured figure (docs/diagnosis.md, proof table); none at present.
+KNOWN_FAILURES: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=KNOWN_FAILURES[c]))
