@@ -22,6 +22,13 @@ _CONTACT_OR_NONE = np.array([*CONTACT_CLASSES, None], dtype=object)
 
 
 
+def _unset_results(n: int):
+    """(impact_g, lateral_g, lateral_peak_g, index, clipped) of ``n`` wheels before any is found: NaN, -1, False."""
+    index = np.empty(n, dtype=np.int64)
+    index.fill(-1)
+    return _nans(n), _nans(n), _nans(n), index, np.zeros(n, dtype=bool)
+
+
 def _nans(n: int) -> np.ndarray:
     """float64 NaNs of length ``n`` (np.full without its Python layers: a passage
     makes several such arrays and numpy's Python-level wrappers cost ~1 us each)."""
@@ -70,10 +77,7 @@ def extract_impacts(z_ms2: np.ndarray, y_ms2: np.ndarray, lo: np.ndarray, hi: np
                     rate_hz: float, range_g: float) -> Impacts:
     """Impact per wheel from the zone windows ``[lo, hi]`` (sample indices)."""
     n = len(lo)
-    impact_g, lateral_g, lateral_peak_g = _nans(n), _nans(n), _nans(n)
-    index = np.empty(n, dtype=np.int64)
-    index.fill(-1)
-    clipped = np.zeros(n, dtype=bool)
+    impact_g, lateral_g, lateral_peak_g, index, clipped = _unset_results(n)
     ok = covered.nonzero()[0]
     if len(ok):
         lo_ok, hi_ok = lo[ok], hi[ok]
@@ -155,10 +159,7 @@ def impacts_joined(z_all: np.ndarray, y_all: np.ndarray, starts: list[int], size
     hi = np.concatenate([zone[1] for zone in zones])
     covered = np.concatenate([zone[2] for zone in zones])
     n = len(lo)
-    impact_g, lateral_g, lateral_peak_g = _nans(n), _nans(n), _nans(n)
-    index = np.empty(n, dtype=np.int64)
-    index.fill(-1)
-    clipped = np.zeros(n, dtype=bool)
+    impact_g, lateral_g, lateral_peak_g, index, clipped = _unset_results(n)
     ok = covered.nonzero()[0]
     if len(ok):
         base_ok = np.array(starts).repeat(counts)[ok]  # first sample of each covered wheel's job
