@@ -31,6 +31,7 @@ def main(names):
             row.update(calibration_misfit=round(report["calibration"]["fit"]["misfit"], 4),
                        ranking=[(r["mechanism"], r["score"]) for r in report["ranking"][:3]],
                        checks=report["significance"]["checks"], noise_floor=report["significance"]["noise_floor"],
+                       plausible_by_signature=sorted(m for m, e in report["signatures"].items() if e["plausible"]),
                        elapsed_s=round(time.perf_counter() - started, 1))
             rows.append(row)
             print(json.dumps(row, default=str), flush=True)

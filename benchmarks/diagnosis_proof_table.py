@@ -26,6 +26,7 @@ def main(names):
             verdict["significance"] = report["significance"]["checks"]
             verdict["noise_floor"] = report["significance"]["noise_floor"]
             verdict["best_ranked"] = report["ranking"][0]
+            verdict["plausible_by_signature"] = sorted(m for m, e in report["signatures"].items() if e["plausible"])
             rows.append(verdict)
             print(json.dumps(verdict, default=str), flush=True)
     print("\n| case | named | main parameters (true -> found) | fit before -> after | noise floor | best ranked (fit_after) | pass |")

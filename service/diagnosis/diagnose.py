@@ -99,7 +99,16 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     jobs = [(m, evaluator, calibrated, context, max_evaluations) for m in mechanisms]
     fits: list[CandidateFit] = list(executor.map(fit_one, jobs)) if executor else [fit_one(j) for j in jobs]
     noise_floor = split_half_noise_floor(under_test, evaluator.edges)
-    decision = decide(fits, fit_before, noise_floor, calibration.misfit, prior if residuals else None)
+    # rule 5 (fitting.decide): the best-ranked effect added to the calibrated model, scored on the baseline
+    best = rank(fits, prior if residuals else None)[0] if fits else None
+    baseline_evaluator = Evaluator.for_measured(baseline, forward=forward)
+    baseline_with_effect = None
+    if best is not None:
+        best_effect = CANDIDATES[best.mechanism].settings(best.values, dict(context, calibrated=calibrated))
+        baseline_with_effect = baseline_evaluator.misfit(calibration.parameters, best_effect)
+    decision = decide(fits, fit_before, noise_floor, calibration.misfit, prior if residuals else None,
+                      baseline_with_effect=baseline_with_effect,
+                      baseline_noise_floor=split_half_noise_floor(baseline, baseline_evaluator.edges))
 
     if decision.accepted is not None:
         fit_after = decision.accepted.fit_after

@@ -26,7 +26,12 @@ accepted only if all hold —
    the baseline (the model-form residual no effect can remove), and at least
    a tenth of the misfit;
 4. ``fit_before - fit_after > NOISE_FACTOR * noise_floor``: the drop itself
-   is larger than what fitting the scatter could buy.
+   is larger than what fitting the scatter could buy;
+5. the best candidate's fitted effect, added to the calibrated model, does
+   not fit the baseline better: its misfit there stays above
+   ``baseline_residual - NOISE_FACTOR * baseline_noise_floor``. An effect
+   that also improves the baseline compensates a model-form difference
+   present in both periods; it is not what changed.
 """
 
 from __future__ import annotations
@@ -139,7 +144,10 @@ def rank(fits: list[CandidateFit], prior: dict[str, int] | None = None) -> list[
 
 
 def decide(fits: list[CandidateFit], fit_before: float, noise_floor: float, baseline_residual: float,
-           prior: dict[str, int] | None = None) -> Decision:
+           prior: dict[str, int] | None = None, baseline_with_effect: float | None = None,
+           baseline_noise_floor: float = 0.0) -> Decision:
+    """``baseline_with_effect``: the baseline's misfit with the best-ranked candidate's fitted effect added
+    to the calibrated model (rule 5); None leaves that rule out."""
     ranked = rank(fits, prior)
     best = ranked[0] if ranked else None
     checks = {
@@ -149,9 +157,16 @@ def decide(fits: list[CandidateFit], fit_before: float, noise_floor: float, base
                                     and fit_before - best.score >= MIN_EXPLAINED_SHARE * (fit_before - baseline_residual)),
         "improvement_exceeds_noise": bool(best is not None and (fit_before - best.fit_after) > NOISE_FACTOR * noise_floor),
     }
+    if baseline_with_effect is not None:
+        # a mechanism is what changed since the baseline: an effect that fits the baseline better too stands
+        # for a model-form difference present in both periods
+        checks["absent_from_baseline"] = bool(
+            baseline_with_effect > baseline_residual - NOISE_FACTOR * baseline_noise_floor)
     reasons = {"checks": checks, "fit_before": fit_before, "noise_floor": noise_floor,
                "baseline_residual": baseline_residual,
                "best_score_ratio": (best.score / fit_before) if best and fit_before > 0 else None}
+    if baseline_with_effect is not None:
+        reasons.update(baseline_with_effect=baseline_with_effect, baseline_noise_floor=baseline_noise_floor)
     if best is not None and all(checks.values()):
         return Decision(best.mechanism, best, reasons)
     return Decision("none", None, reasons)
