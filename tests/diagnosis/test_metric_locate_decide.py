@@ -122,5 +122,16 @@ def test_significance_rule_accepts_a_clear_improvement_and_rejects_noise():
                   baseline_residual=0.25).mechanism == "rail_pad_degradation"
 
 
+def test_an_effect_that_also_fits_the_baseline_better_is_not_what_changed():
+    """Rule 5: the effect fitted to the period under test, added to the calibrated model, scored on the baseline."""
+    fits = [_fit("surface_irregularity", 0.05, 3)]
+    kw = dict(fit_before=0.3, noise_floor=0.01, baseline_residual=0.2, baseline_noise_floor=0.01)
+    assert decide(fits, baseline_with_effect=0.25, **kw).mechanism == "surface_irregularity"   # worse there: changed
+    assert decide(fits, baseline_with_effect=0.185, **kw).mechanism == "surface_irregularity"  # within 3 floors
+    declined = decide(fits, baseline_with_effect=0.12, **kw)    # fits the baseline much better too: model form
+    assert declined.mechanism == "none" and declined.reasons["checks"]["absent_from_baseline"] is False
+    assert "absent_from_baseline" not in decide(fits, **kw).reasons["checks"]   # not asked: rules 1-4 only
+
+
 def test_parameter_penalty_orders_equal_fits_by_parameter_count():
     assert penalised(0.1, 2) > penalised(0.1, 1) > penalised(0.1, 0) == 0.1
