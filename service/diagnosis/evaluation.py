@@ -1,8 +1,8 @@
 """Simulating a measured response set's wheels and scoring the result.
 
-The simulated wheels mirror the measured ones: per speed group, a few
-wheels at that group's speed quantiles, with stratified standard-normal
-lateral draws (fixed, common to every evaluation, so the misfit is a
+The simulated wheels mirror the measured ones: per speed group, ten wheels
+at that group's median speed (one batch of the MBS solver), with stratified
+standard-normal lateral draws (fixed, common to every evaluation, so the misfit is a
 smooth, deterministic function of the parameters: common random numbers).
 """
 
@@ -67,8 +67,8 @@ class Evaluator:
 
     def simulate(self, parameters, effect: EffectSettings = EffectSettings()) -> ResponseSet:
         self.n_evaluations += 1
-        out = FORWARD_MODELS[self.forward].simulate(self.cases, parameters, effect, sample_rate_hz=self.measured.sample_rate_hz,
-                                    window_s=self.window_s)
+        out = FORWARD_MODELS[self.forward].simulate(self.cases, parameters, effect,
+                                                    sample_rate_hz=self.measured.sample_rate_hz, window_s=self.window_s)
         histories = out.histories_g[:, : self.measured.histories_g.shape[1]]
         return ResponseSet(histories, out.impact_x_m, out.impact_g, out.speed_kmh, self.measured.sample_rate_hz,
                            self.measured.pre_impact_samples, self.measured.direction, self.measured.crossing_id)
