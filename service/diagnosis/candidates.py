@@ -10,7 +10,7 @@ bounded local fit starts in the right basin of a multimodal misfit.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np

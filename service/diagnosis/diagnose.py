@@ -15,7 +15,7 @@ from .candidates import CANDIDATES, MECHANISMS
 from .evaluation import Evaluator
 from .fitting import CandidateFit, decide, fit_one, rank
 from .locate import FATIGUE_QUANTILES, locate
-from .metric import METRIC_NAME, split_half_noise_floor
+from .metric import METRIC_NAME, misfit_parts, split_half_noise_floor
 from .model import EffectSettings
 from .residuals import prior_rank, residual_indicators
 from .responses import ResponseSet
@@ -69,7 +69,8 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
                          f"(baseline {baseline.n_wheels}, under test {under_test.n_wheels})")
     baseline = baseline.window(WINDOW_S)
     under_test = under_test.window(WINDOW_S)
-    calibration = calibrate(baseline, max_evaluations=calibration_evaluations, forward=forward)
+    baseline_evaluator = Evaluator.for_measured(baseline, forward=forward)
+    calibration = calibrate(baseline, max_evaluations=calibration_evaluations, evaluator=baseline_evaluator)
     calibrated = calibration.parameters
     if profiles is not None:
         if forward != "mbs":
@@ -80,7 +81,7 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     simulated_before = evaluator.simulate(calibrated)
     impact_x_slope = _impact_x_slope_m_per_mm(evaluator, calibrated, simulated_before)
     summary_before = evaluator.summary(simulated_before)
-    parts_before = evaluator.misfit_parts(calibrated)
+    parts_before = misfit_parts(evaluator.measured_summary, summary_before)
     fit_before = parts_before.total
     mismatch = locate(under_test, simulated_before, evaluator.measured_summary, summary_before)
     evidence, hints = screen(mismatch["indicators"])
@@ -101,7 +102,6 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     noise_floor = split_half_noise_floor(under_test, evaluator.edges)
     # rule 5 (fitting.decide): the best-ranked effect added to the calibrated model, scored on the baseline
     best = rank(fits, prior if residuals else None)[0] if fits else None
-    baseline_evaluator = Evaluator.for_measured(baseline, forward=forward)
     baseline_with_effect = None
     if best is not None:
         best_effect = CANDIDATES[best.mechanism].settings(best.values, dict(context, calibrated=calibrated))
