@@ -1,8 +1,15 @@
-"""Run the diagnosis proof cases and print the table of docs/diagnosis.md.
+"""Run the diagnosis proof cases and print the tables of docs/diagnosis.md.
 
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py [case ...]
+    /work/venv/bin/python benchmarks/diagnosis_proof_table.py --forward reduced [case ...]
+
+``--forward mbs`` (default): the periods are made with the project's MBS (``sim``) on a hidden crossing,
+the proof cases of issue 7. ``--forward reduced``: the same cases made with the reduced moving-track model of
+``service/diagnosis/model.py``, another model form standing in for the independent simulator of the
+acceptance ("Another model form"). The diagnosis always fits with the MBS. One JSON line per case, then a table.
 """
 
+import argparse
 import json
 import sys
 import time
@@ -13,30 +20,41 @@ from service.diagnosis.diagnose import diagnose  # noqa: E402
 from service.diagnosis.proof import PROOF_CASES, evaluate_case, proof_periods  # noqa: E402
 
 
-def main(names):
+def main(names, forward):
     rows = []
     with ProcessPoolExecutor(2) as pool:
         for name in names:
             started = time.perf_counter()
-            baseline, under_test = proof_periods(name)
+            baseline, under_test = proof_periods(name, forward=forward)
             report = diagnose(baseline, under_test, "XO-PROOF", executor=pool)
             verdict = evaluate_case(name, report)
-            verdict["elapsed_s"] = round(time.perf_counter() - started, 1)
-            verdict["ranking"] = [(r["mechanism"], r["score"]) for r in report["ranking"][:3]]
-            verdict["significance"] = report["significance"]["checks"]
-            verdict["noise_floor"] = report["significance"]["noise_floor"]
-            verdict["best_ranked"] = report["ranking"][0]
-            verdict["plausible_by_signature"] = sorted(m for m, e in report["signatures"].items() if e["plausible"])
+            verdict.update(elapsed_s=round(time.perf_counter() - started, 1),
+                           ranking=[(r["mechanism"], r["score"]) for r in report["ranking"][:3]],
+                           significance=report["significance"]["checks"],
+                           noise_floor=report["significance"]["noise_floor"],
+                           calibration_misfit=round(report["calibration"]["fit"]["misfit"], 4),
+                           best_ranked=report["ranking"][0],
+                           plausible_by_signature=sorted(m for m, e in report["signatures"].items() if e["plausible"]))
             rows.append(verdict)
             print(json.dumps(verdict, default=str), flush=True)
-    print("\n| case | named | main parameters (true -> found) | fit before -> after | noise floor | best ranked (fit_after) | pass |")
-    print("|---|---|---|---|---|---|---|")
+    print(f"\n| case ({forward} periods) | named | main parameters (true -> found) | fit before -> after | noise floor "
+          "| calibration misfit | best ranked (fit_after) | pass |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         params = ", ".join(f"{k} {v['true']} -> {v['found']}" for k, v in r["parameters"].items()) or "-"
         best = r["best_ranked"]
         print(f"| {r['case']} | {r['mechanism']} | {params} | {r['fit_before']:.3f} -> {r['fit_after']:.3f} | "
-              f"{r['noise_floor']:.4f} | {best['mechanism']} ({best['fit_after']:.3f}) | {'yes' if r['passed'] else 'NO'} |")
+              f"{r['noise_floor']:.4f} | {r['calibration_misfit']:.3f} | {best['mechanism']} ({best['fit_after']:.3f}) | "
+              f"{'yes' if r['passed'] else 'NO'} |")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or list(PROOF_CASES))
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--forward", choices=("mbs", "reduced"), default="mbs",
+                        help="the model the periods are made with [mbs]")
+    parser.add_argument("cases", nargs="*", metavar="case", help=f"proof cases [all]: {', '.join(PROOF_CASES)}")
+    args = parser.parse_args()
+    unknown = [c for c in args.cases if c not in PROOF_CASES]
+    if unknown:
+        parser.error(f"unknown case(s) {', '.join(unknown)}; known: {', '.join(PROOF_CASES)}")
+    main(args.cases or list(PROOF_CASES), args.forward)

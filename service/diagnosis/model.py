@@ -15,7 +15,7 @@ point fixed in space, its own running-surface shape — so recordings made
 with it test that the diagnosis calibrates on the baseline and relies on
 physical signatures rather than on quirks of its own model
 (``proof.simulate_period(forward="reduced")``,
-``benchmarks/diagnosis_other_model_check.py``). It also serves as a forward
+``benchmarks/diagnosis_proof_table.py --forward reduced``). It also serves as a forward
 model itself (``diagnose(..., forward="reduced")``). ``EffectSettings`` is
 the diagnosis' effect description for both forward models.
 
