@@ -2,6 +2,7 @@
 
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py [case ...]
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py --forward reduced [case ...]
+    /work/venv/bin/python benchmarks/diagnosis_proof_table.py --no-discrepancy [case ...]
 
 ``--forward mbs`` (default): the periods are made with the project's MBS (``sim``) on a hidden crossing,
 the proof cases of issue 7. ``--forward reduced``: the same cases made with the reduced moving-track model of
@@ -20,31 +21,32 @@ from service.diagnosis.diagnose import diagnose  # noqa: E402
 from service.diagnosis.proof import PROOF_CASES, evaluate_case, proof_periods  # noqa: E402
 
 
-def main(names, forward):
+def main(names, forward, model_discrepancy=True):
     rows = []
     with ProcessPoolExecutor(2) as pool:
         for name in names:
             started = time.perf_counter()
             baseline, under_test = proof_periods(name, forward=forward)
-            report = diagnose(baseline, under_test, "XO-PROOF", executor=pool)
+            report = diagnose(baseline, under_test, "XO-PROOF", executor=pool, model_discrepancy=model_discrepancy)
             verdict = evaluate_case(name, report)
             verdict.update(elapsed_s=round(time.perf_counter() - started, 1),
                            ranking=[(r["mechanism"], r["score"]) for r in report["ranking"][:3]],
                            significance=report["significance"]["checks"],
                            noise_floor=report["significance"]["noise_floor"],
                            calibration_misfit=round(report["calibration"]["fit"]["misfit"], 4),
+                           discrepancy_weight=round(report["calibration"]["discrepancy"]["weight"], 3),
                            best_ranked=report["ranking"][0],
                            plausible_by_signature=sorted(m for m, e in report["signatures"].items() if e["plausible"]))
             rows.append(verdict)
             print(json.dumps(verdict, default=str), flush=True)
     print(f"\n| case ({forward} periods) | named | main parameters (true -> found) | fit before -> after | noise floor "
-          "| calibration misfit | best ranked (fit_after) | pass |")
-    print("|---|---|---|---|---|---|---|---|")
+          "| calibration misfit | discrepancy weight | best ranked (fit_after) | pass |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         params = ", ".join(f"{k} {v['true']} -> {v['found']}" for k, v in r["parameters"].items()) or "-"
         best = r["best_ranked"]
         print(f"| {r['case']} | {r['mechanism']} | {params} | {r['fit_before']:.3f} -> {r['fit_after']:.3f} | "
-              f"{r['noise_floor']:.4f} | {r['calibration_misfit']:.3f} | {best['mechanism']} ({best['fit_after']:.3f}) | "
+              f"{r['noise_floor']:.4f} | {r['calibration_misfit']:.3f} | {r['discrepancy_weight']:.2f} | {best['mechanism']} ({best['fit_after']:.3f}) | "
               f"{'yes' if r['passed'] else 'NO'} |")
 
 
@@ -52,9 +54,11 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser()
     parser.add_argument("--forward", choices=("mbs", "reduced"), default="mbs",
                         help="the model the periods are made with [mbs]")
+    parser.add_argument("--no-discrepancy", action="store_true",
+                        help="compare the calibrated simulation as it is, without the baseline's model-form discrepancy")
     parser.add_argument("cases", nargs="*", metavar="case", help=f"proof cases [all]: {', '.join(PROOF_CASES)}")
     args = parser.parse_args()
     unknown = [c for c in args.cases if c not in PROOF_CASES]
     if unknown:
         parser.error(f"unknown case(s) {', '.join(unknown)}; known: {', '.join(PROOF_CASES)}")
-    main(args.cases or list(PROOF_CASES), args.forward)
+    main(args.cases or list(PROOF_CASES), args.forward, not args.no_discrepancy)

@@ -1,9 +1,11 @@
 """Model-discrepancy diagnosis (diagnosis.md, docs/diagnosis.md).
 
-Locates where recordings and the calibrated model differ, screens the seven
-mechanisms of diagnosis.md by their signatures, fits each as an effect of a
-reduced moving-track model, ranks them with a parameter penalty and answers
-``none`` unless one improves the fit significantly.
+Locates where recordings and the calibrated model differ (the model carrying
+the model-form discrepancy the calibration left on the baseline, so what is
+located is what changed since then), screens the seven mechanisms of
+diagnosis.md by their signatures, fits each as an effect of the project's
+MBS (``sim``), ranks them with a parameter penalty and answers ``none``
+unless one improves the fit significantly.
 
 Public surface:
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .calibrate import calibrate
+from .discrepancy import BaselineDiscrepancy, matched_noise_floor, matched_summary, shrinkage_weight
 from .candidates import CANDIDATES, MECHANISMS
 from .evaluation import Evaluator
 from .fitting import CandidateFit, decide, fit_one, rank
@@ -50,7 +51,8 @@ def _round(x, n=5):
 
 def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = "", mechanisms=MECHANISMS,
              executor: Executor | None = None, max_evaluations: int = 45, calibration_evaluations: int = 150,
-             plot_path=None, residuals: list[dict] | None = None, forward: str = "mbs", profiles=None) -> dict:
+             plot_path=None, residuals: list[dict] | None = None, forward: str = "mbs", profiles=None,
+             model_discrepancy: bool = True) -> dict:
     """Diagnose ``under_test`` against a model calibrated on ``baseline``; returns the diagnosis.md report.
 
     ``executor`` (a concurrent.futures pool) fits the candidates in parallel; without one they run in turn.
@@ -62,6 +64,9 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     ``profiles``: measured crossing-profiles/1 (a path or the document) of the crossing under test: the MBS
     then runs the period under test on their contact tables (the baseline keeps the designed crossing), so
     the wear is background and the answer is what remains (diagnosis.md).
+    ``model_discrepancy``: add the model-form part of what the calibration leaves on the baseline to every
+    simulation of the period under test (discrepancy.py: shrunk by the baseline's own scatter), so the
+    diagnosis compares what changed since the baseline; False compares the calibrated simulation as it is.
     """
     started = time.perf_counter()
     if baseline.n_wheels < 8 or under_test.n_wheels < 8:
@@ -78,6 +83,19 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
         calibrated = replace(calibrated, profiles_json=_profiles_text(profiles))
 
     evaluator = Evaluator.for_measured(under_test, forward=forward)
+    noise_floor = split_half_noise_floor(under_test, evaluator.edges)
+    baseline_noise_floor = split_half_noise_floor(baseline, baseline_evaluator.edges)
+    # the baseline as recorded at the speeds under test, and the calibrated (designed-crossing) model there:
+    # their difference is the model form the calibration could not remove (discrepancy.py)
+    matched = matched_summary(baseline, evaluator.measured_summary)
+    matched_floor = matched_noise_floor(baseline, evaluator.measured_summary)
+    summary_calibrated = evaluator.summary(evaluator.simulate(calibration.parameters))
+    weight = shrinkage_weight(calibration.misfit, baseline_noise_floor) if model_discrepancy else 0.0
+    discrepancy = BaselineDiscrepancy.between(matched, summary_calibrated, weight)
+    evaluator.discrepancy = discrepancy
+    noise_floor += weight ** 2 * matched_floor   # the baseline's scatter the discrepancy carries
+    # what the (corrected) model still misses on the baseline, on the groups under test
+    baseline_residual = misfit_parts(matched, discrepancy.apply(summary_calibrated)).total
     simulated_before = evaluator.simulate(calibrated)
     impact_x_slope = _impact_x_slope_m_per_mm(evaluator, calibrated, simulated_before)
     summary_before = evaluator.summary(simulated_before)
@@ -99,16 +117,16 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
 
     jobs = [(m, evaluator, calibrated, context, max_evaluations) for m in mechanisms]
     fits: list[CandidateFit] = list(executor.map(fit_one, jobs)) if executor else [fit_one(j) for j in jobs]
-    noise_floor = split_half_noise_floor(under_test, evaluator.edges)
-    # rule 5 (fitting.decide): the best-ranked effect added to the calibrated model, scored on the baseline
+    # rule 5 (fitting.decide): the best-ranked effect added to the calibrated (designed-crossing) model,
+    # scored on the baseline as recorded at the speeds under test
     best = rank(fits, prior if residuals else None)[0] if fits else None
     baseline_with_effect = None
     if best is not None:
         best_effect = CANDIDATES[best.mechanism].settings(best.values, dict(context, calibrated=calibrated))
-        baseline_with_effect = baseline_evaluator.misfit(calibration.parameters, best_effect)
-    decision = decide(fits, fit_before, noise_floor, calibration.misfit, prior if residuals else None,
-                      baseline_with_effect=baseline_with_effect,
-                      baseline_noise_floor=split_half_noise_floor(baseline, baseline_evaluator.edges))
+        baseline_with_effect = misfit_parts(matched, evaluator.summary(
+            evaluator.simulate(calibration.parameters, best_effect))).total
+    decision = decide(fits, fit_before, noise_floor, baseline_residual, prior if residuals else None,
+                      baseline_with_effect=baseline_with_effect, baseline_noise_floor=matched_floor)
 
     if decision.accepted is not None:
         fit_after = decision.accepted.fit_after
@@ -131,7 +149,8 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
                          **{k: (v if isinstance(v, dict) or v is None else _round(v)) for k, v in decision.reasons.items()}},
         "signatures": evidence,
         "screening_order": list(mechanisms),
-        "calibration": calibration.to_dict(),
+        "calibration": dict(calibration.to_dict(),
+                            discrepancy=discrepancy.to_dict(), baseline_noise_floor=_round(baseline_noise_floor)),
         "n_wheels": {"baseline": baseline.n_wheels, "under_test": under_test.n_wheels},
         "model": {"forward_model": FORWARD_MODEL_NAMES[forward], "window_s": list(WINDOW_S)},
         "elapsed_s": round(time.perf_counter() - started, 2),

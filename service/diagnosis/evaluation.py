@@ -54,6 +54,9 @@ class Evaluator:
     window_s: tuple
     n_evaluations: int = 0
     forward: str = "mbs"    # FORWARD_MODELS key: ``simulate(cases, parameters, effect, sample_rate_hz, window_s)``
+    # discrepancy.BaselineDiscrepancy: what the calibrated model misses on the baseline, added to every
+    # simulated summary (None: the simulation is compared as it is, as in the calibration itself)
+    discrepancy: object | None = None
 
     @classmethod
     def for_measured(cls, measured: ResponseSet, wheels_per_group: int = 10, max_groups: int = 3,
@@ -74,7 +77,8 @@ class Evaluator:
                            self.measured.pre_impact_samples, self.measured.direction, self.measured.crossing_id)
 
     def summary(self, simulated: ResponseSet) -> Summary:
-        return summarise(simulated, self.edges, FREQUENCIES_HZ)
+        summary = summarise(simulated, self.edges, FREQUENCIES_HZ)
+        return self.discrepancy.apply(summary) if self.discrepancy is not None else summary
 
     def misfit_parts(self, parameters, effect=EffectSettings()):
         return misfit_parts(self.measured_summary, self.summary(self.simulate(parameters, effect)))

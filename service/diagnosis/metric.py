@@ -81,9 +81,18 @@ class Summary:
     frequencies_hz: np.ndarray
 
 
-def summarise(responses: ResponseSet, edges: np.ndarray, frequencies_hz=FREQUENCIES_HZ) -> Summary:
-    groups = bin_index(responses.speed_kmh, edges)
-    n_groups = len(edges) - 1
+@dataclass
+class WheelSpectra:
+    """Per wheel: the history at the period's median RMS (g), its global and late wavelet spectra, and
+    whether it is a core wheel (``core_wheels``): what the group means of a Summary average."""
+
+    histories_g: np.ndarray
+    gws: np.ndarray
+    gws_late: np.ndarray
+    core: np.ndarray
+
+
+def wheel_spectra(responses: ResponseSet, frequencies_hz=FREQUENCIES_HZ) -> WheelSpectra:
     core = core_wheels(responses.impact_x_m)
     # each wheel's history at the period's median RMS: every wheel's shape counts alike, while the level
     # (the median) scales with the sensor gain as the raw histories do
@@ -91,23 +100,34 @@ def summarise(responses: ResponseSet, edges: np.ndarray, frequencies_hz=FREQUENC
     scale = np.median(rms[core]) / np.maximum(rms, 1e-12)
     histories = responses.histories_g * scale[:, None]
     power = wavelet_power(histories, responses.sample_rate_hz, frequencies_hz)
-    gws = power.mean(axis=-1)
     late_start = responses.pre_impact_samples + int(round(LATE_START_S * responses.sample_rate_hz))
-    gws_late = power[..., late_start:].mean(axis=-1)
-    weights, means, spectra, late, speeds = [], [], [], [], []
-    for b in range(n_groups):
-        weights.append((groups == b).mean())
-        sel = (groups == b) & core
+    return WheelSpectra(histories, power.mean(axis=-1), power[..., late_start:].mean(axis=-1), core)
+
+
+def group_means(wheels: WheelSpectra, selections: list) -> tuple[list, list, list]:
+    """(mean histories, mean spectra, mean late spectra) over each selection's core wheels (zeros if none)."""
+    means, spectra, late = [], [], []
+    for selection in selections:
+        sel = selection & wheels.core
         if sel.any():
-            means.append(histories[sel].mean(axis=0))
-            spectra.append(gws[sel].mean(axis=0))
-            late.append(gws_late[sel].mean(axis=0))
-            speeds.append(float(np.median(responses.speed_kmh[sel])))
+            means.append(wheels.histories_g[sel].mean(axis=0))
+            spectra.append(wheels.gws[sel].mean(axis=0))
+            late.append(wheels.gws_late[sel].mean(axis=0))
         else:
-            means.append(np.zeros(responses.histories_g.shape[1]))
-            spectra.append(np.zeros(len(frequencies_hz)))
-            late.append(np.zeros(len(frequencies_hz)))
-            speeds.append(float("nan"))
+            means.append(np.zeros(wheels.histories_g.shape[1]))
+            spectra.append(np.zeros(wheels.gws.shape[1]))
+            late.append(np.zeros(wheels.gws.shape[1]))
+    return means, spectra, late
+
+
+def summarise(responses: ResponseSet, edges: np.ndarray, frequencies_hz=FREQUENCIES_HZ) -> Summary:
+    groups = bin_index(responses.speed_kmh, edges)
+    wheels = wheel_spectra(responses, frequencies_hz)
+    selections = [groups == b for b in range(len(edges) - 1)]
+    means, spectra, late = group_means(wheels, selections)
+    weights = [float(sel.mean()) for sel in selections]
+    speeds = [float(np.median(responses.speed_kmh[sel & wheels.core])) if (sel & wheels.core).any() else float("nan")
+              for sel in selections]
     return Summary(edges, np.asarray(weights), means, spectra, late, responses.impact_x_m.copy(), speeds,
                    np.asarray(frequencies_hz))
 

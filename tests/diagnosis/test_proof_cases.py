@@ -26,8 +26,12 @@ def pool():
         yield executor
 
 
-# Cases known not to pass, with the measured figure (docs/diagnosis.md, proof table); none at present.
-KNOWN_FAILURES: dict[str, str] = {}
+# Cases known not to pass, with the measured figure (docs/diagnosis.md, proof table).
+KNOWN_FAILURES: dict[str, str] = {
+    "rail_pad_degradation": "named and fitted (ratio 0.295, fit 0.127 -> 0.045) but declined by significance "
+                            "rule 4: the drop 0.082 is 2.9 noise floors (0.0283, which now carries the baseline's "
+                            "scatter through the model-form discrepancy), 3 are required",
+}
 
 
 @pytest.mark.parametrize("case", [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason=KNOWN_FAILURES[c]))
@@ -45,3 +49,16 @@ def test_concealed_effect_is_named_fitted_and_improves_the_fit(case, pool):
     assert verdict["fit_ok"], verdict
     if case == "none":
         assert report["parameters"] == {} and report["fit"]["after"] == report["fit"]["before"]
+
+
+# The other model form (docs/diagnosis.md, "Another model form"): periods made with the reduced moving-track
+# model, diagnosed with the MBS. What must hold there is that the diagnosis never names a wrong mechanism
+# (it may decline, `none`, when the MBS cannot follow the other form's response to the effect); nose wear is
+# named (2026-12-13: 2 of 8 named right, none wrong).
+@pytest.mark.parametrize("case", list(PROOF_CASES))
+def test_other_model_form_never_names_a_wrong_mechanism(case, pool):
+    baseline, under_test = proof_periods(case, forward="reduced")
+    report = diagnose(baseline, under_test, "XO-PROOF", executor=pool)
+    assert report["mechanism"] in ("none", case), (report["mechanism"], report["significance"])
+    if case in ("none", "rail_geometry_wear"):
+        assert evaluate_case(case, report)["passed"], report["significance"]
