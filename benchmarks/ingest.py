@@ -1,9 +1,9 @@
 """Ingest throughput and peak memory against a naive baseline (issue 2, "Performance").
 
-    /work/venv/bin/python benchmarks/ingest.py [--passages 150] [--compression zstd]
+    /work/venv/bin/python benchmarks/ingest.py [--passages 150] [--compression zstd] [--block-size 500]
 
 Generates (once, in benchmarks/out/) a recording of N passages (150 is about
-700 s of signal at 10 kHz), then measures, each in a fresh single-threaded
+700 s of signal at 10 kHz) in blocks of --block-size samples, then measures, each in a fresh single-threaded
 process with start-up and imports excluded from the time:
 
 * decompress: every chunk read and decompressed, nothing else (the share of
@@ -51,7 +51,7 @@ def rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def generate(path: Path, n_passages: int, compression: str) -> dict:
+def generate(path: Path, n_passages: int, compression: str, block_size: int = 500) -> dict:
     """Write the benchmark file passage by passage (bounded memory); returns its facts."""
     sys.path.insert(0, str(ROOT))
     import numpy as np
@@ -79,7 +79,7 @@ def generate(path: Path, n_passages: int, compression: str) -> dict:
             spec = PassageSpec(start, ("facing", "trailing")[k % 2], axles, speed, impacts,
                                pre_trigger_s=0.8, post_trigger_s=0.8)
             rec = make_recording(inst, [spec], seed=k)
-            acc, ind = rec.blocks(block_size=1000)
+            acc, ind = rec.blocks(block_size=block_size)
             for a, b in zip(acc, ind):
                 w.add_block(sch.ACCELERATION_TOPIC, a[0], inst.sample_rate_hz, list(a[1:]))
                 w.add_block(sch.INDUCTIVE_TOPIC, b[0], inst.sample_rate_hz, list(b[1:]))
@@ -89,7 +89,7 @@ def generate(path: Path, n_passages: int, compression: str) -> dict:
         w.finish()
     tmp.rename(path)
     facts = {"passages": n_passages, "wheels": n_wheels, "signal_s": signal_s, "bytes": path.stat().st_size,
-             "compression": compression}
+             "compression": compression, "block_size": block_size}
     path.with_suffix(".json").write_text(json.dumps(facts))
     return facts
 
@@ -176,6 +176,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--passages", type=int, default=150)
     parser.add_argument("--compression", default="zstd", choices=["zstd", "lz4", "none"])
+    # 500 samples (50 ms at 10 kHz): the file on which the naive baseline runs at about 1000 x real time on this
+    # machine, the reference the issue states its target against (docs/ingest.md, "Performance": the sweep)
+    parser.add_argument("--block-size", type=int, default=500,
+                        help="samples per message (esahm/1 leaves it to the device) [500: 50 ms at 10 kHz]")
     parser.add_argument("--repeat", type=int, default=3, help="runs per kind; the best time is reported")
     parser.add_argument("--measure", nargs=2, metavar=("KIND", "FILE"), help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -183,14 +187,15 @@ def main() -> int:
         print(json.dumps(measure(*args.measure)))
         return 0
     OUT.mkdir(parents=True, exist_ok=True)
-    path = OUT / f"bench_{args.passages}_{args.compression}.mcap"
+    path = OUT / f"bench_{args.passages}_{args.compression}_b{args.block_size}.mcap"
     if not path.exists():
         t = time.perf_counter()
-        generate(path, args.passages, None if args.compression == "none" else args.compression)
+        generate(path, args.passages, None if args.compression == "none" else args.compression, args.block_size)
         print(f"generated {path} in {time.perf_counter() - t:.1f} s", file=sys.stderr)
     facts = json.loads(path.with_suffix(".json").read_text())
     print(f"file: {path.name}: {facts['passages']} passages, {facts['wheels']} wheels, "
-          f"{facts['signal_s']:.1f} s of signal at 10 kHz, {facts['bytes'] / 1e6:.1f} MB ({facts['compression']})")
+          f"{facts['signal_s']:.1f} s of signal at 10 kHz, {facts['bytes'] / 1e6:.1f} MB ({facts['compression']}, "
+          f"{facts.get('block_size', 1000)}-sample blocks)")
     results = {}
     kinds = ("decompress", "naive", "full")
     # the kinds interleaved, so that the other users' load weighs on each alike
