@@ -89,14 +89,16 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     # their difference is the model form the calibration could not remove (discrepancy.py)
     matched = matched_summary(baseline, evaluator.measured_summary)
     matched_floor = matched_noise_floor(baseline, evaluator.measured_summary)
-    summary_calibrated = evaluator.summary(evaluator.simulate(calibration.parameters))
+    simulated_calibrated = evaluator.simulate(calibration.parameters)
+    summary_calibrated = evaluator.summary(simulated_calibrated)
     weight = shrinkage_weight(calibration.misfit, baseline_noise_floor) if model_discrepancy else 0.0
     discrepancy = BaselineDiscrepancy.between(matched, summary_calibrated, weight)
     evaluator.discrepancy = discrepancy
     noise_floor += weight ** 2 * matched_floor   # the baseline's scatter the discrepancy carries
     # what the (corrected) model still misses on the baseline, on the groups under test
     baseline_residual = misfit_parts(matched, discrepancy.apply(summary_calibrated)).total
-    simulated_before = evaluator.simulate(calibrated)
+    # with measured profiles the period under test runs on their tables; without, it is the same simulation
+    simulated_before = simulated_calibrated if calibrated is calibration.parameters else evaluator.simulate(calibrated)
     impact_x_slope = _impact_x_slope_m_per_mm(evaluator, calibrated, simulated_before)
     summary_before = evaluator.summary(simulated_before)
     parts_before = misfit_parts(evaluator.measured_summary, summary_before)
