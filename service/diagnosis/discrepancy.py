@@ -7,21 +7,24 @@ a misfit of 0.46 stays after calibrating the MBS on reduced-model
 recordings). A mechanism is what changed since the healthy baseline, so the
 diagnosis compares changes: what the calibrated model still misses on the
 baseline (measured minus simulated, at the speeds of the period under
-test) is added to every simulated summary of that period,
+test), weighted by the share ``w`` of it that is model form rather than the
+baseline's scatter (``shrinkage_weight``), is added to every simulated summary
+of that period,
 
-    history'(t) = s_theta(t) + (m_baseline(t) - s_0(t))
-    sqrt G'(f)  = sqrt G_theta(f) + (sqrt G_m,baseline(f) - sqrt G_0(f))   (global and late spectra)
-    x'(p)       = x_theta(p) + (Q_m,baseline(p) - Q_0(p))      (impact locations, by quantile p)
+    history'(t) = s_theta(t) + w (m_baseline(t) - s_0(t))
+    sqrt G'(f)  = sqrt G_theta(f) + w (sqrt G_m,baseline(f) - sqrt G_0(f))   (global and late spectra)
+    x'(p)       = x_theta(p) + w (Q_m,baseline(p) - Q_0(p))      (impact locations, by quantile p)
 
 (``s_0``, ``G_0``, ``Q_0``: the calibrated model without an effect; an
 additive model discrepancy, on the amplitude spectra for the wavelet
 spectra, which the metric compares as amplitudes: a ratio of powers would
 blow up wherever the model has next to no power, past the sensor's cut-off,
-and multiply any small change there). Without an effect the corrected simulation is the
-measured baseline, so ``fit.before`` measures how far the period under test
-moved from the baseline, and an effect earns its place by making the model
-move the same way. The baseline's own sampling scatter now enters the
-comparison: the noise floor adds the baseline's (``matched_noise_floor``).
+and multiply any small change there). With w = 1 and no effect the corrected
+simulation is the measured baseline, so ``fit.before`` measures how far the
+period under test moved from the baseline, and an effect earns its place by
+making the model move the same way. The baseline's own sampling scatter now
+enters the comparison: the noise floor adds w^2 times the baseline's
+(``matched_noise_floor``).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .metric import Summary, group_means, misfit, wheel_spectra
+from .metric import Summary, group_means, split_half_noise_floor, wheel_spectra
 from .responses import ResponseSet
 
 QUANTILE_LEVELS = np.linspace(0.02, 0.98, 49)
@@ -83,7 +86,6 @@ class BaselineDiscrepancy:
     gws_amplitude: list      # per group, (n_freq,): sqrt of the wavelet power, g
     late_amplitude: list     # per group, (n_freq,)
     x_shift_m: np.ndarray    # at QUANTILE_LEVELS, m
-
     weight: float = 1.0      # the share of the measured difference carried (shrinkage_weight)
 
     @classmethod
@@ -127,14 +129,7 @@ def shrinkage_weight(calibration_residual: float, baseline_noise_floor: float) -
 
 
 def matched_noise_floor(baseline: ResponseSet, like: Summary, n_splits: int = 16, seed: int = 1) -> float:
-    """The misfit the baseline's own wheel-to-wheel scatter adds through the discrepancy: two random halves
-    of the baseline, summarised on ``like``'s groups, compared (median over splits) and divided by 4, as
-    metric.split_half_noise_floor does for the period under test."""
-    rng = np.random.default_rng(seed)
-    n = baseline.n_wheels
-    values = []
-    for _ in range(n_splits):
-        order = rng.permutation(n)
-        a, b = baseline.subset(order[: n // 2]), baseline.subset(order[n // 2:])
-        values.append(misfit(matched_summary(a, like), matched_summary(b, like)))
-    return float(np.median(values)) / 4.0
+    """The misfit the baseline's own wheel-to-wheel scatter adds through the discrepancy: the split-half
+    noise floor of the baseline, each half summarised on ``like``'s groups (matched_summary)."""
+    return split_half_noise_floor(baseline, like.edges, n_splits, seed,
+                                  summarise_half=lambda half: matched_summary(half, like))

@@ -173,20 +173,24 @@ def misfit(measured: Summary, simulated: Summary) -> float:
     return misfit_parts(measured, simulated).total
 
 
-def split_half_noise_floor(responses: ResponseSet, edges: np.ndarray, n_splits: int = 16, seed: int = 0) -> float:
+def split_half_noise_floor(responses: ResponseSet, edges: np.ndarray, n_splits: int = 16, seed: int = 0,
+                           summarise_half=None) -> float:
     """The misfit that wheel-to-wheel scatter alone gives the full recordings against an exact model.
 
     Measured as the misfit between two random halves of the recordings
     (median over splits) divided by 4: each half's mean carries twice the
     scatter variance of the full set's, so the two halves differ by four
     times the variance the full set has about the exact model, and the
-    misfit is quadratic in that difference.
+    misfit is quadratic in that difference. ``summarise_half`` (ResponseSet
+    -> Summary) replaces ``summarise(half, edges)``, e.g. to summarise on
+    another period's speed groups (discrepancy.matched_noise_floor).
     """
+    summarise_half = summarise_half or (lambda half: summarise(half, edges))
     rng = np.random.default_rng(seed)
     values = []
     n = responses.n_wheels
     for _ in range(n_splits):
         order = rng.permutation(n)
         a, b = order[: n // 2], order[n // 2:]
-        values.append(misfit(summarise(responses.subset(a), edges), summarise(responses.subset(b), edges)))
+        values.append(misfit(summarise_half(responses.subset(a)), summarise_half(responses.subset(b))))
     return float(np.median(values)) / 4.0
