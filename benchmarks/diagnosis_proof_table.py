@@ -3,11 +3,16 @@
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py [case ...]
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py --forward reduced [case ...]
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py --no-discrepancy [case ...]
+    /work/venv/bin/python benchmarks/diagnosis_proof_table.py --geometry uk [case ...]
+    /work/venv/bin/python benchmarks/diagnosis_proof_table.py --direction trailing [case ...]
 
 ``--forward mbs`` (default): the periods are made with the project's MBS (``sim``) on a hidden crossing,
 the proof cases of issue 7. ``--forward reduced``: the same cases made with the reduced moving-track model of
 ``service/diagnosis/model.py``, another model form standing in for the independent simulator of the
-acceptance ("Another model form"). The diagnosis always fits with the MBS. One JSON line per case, then a table.
+acceptance ("Another model form"). ``--geometry uk``: MBS periods on the measured UK 56E1 1:9.25 benchmark
+crossing instead of the designed 1:9 one the diagnosis simulates ("Another crossing geometry"). The diagnosis
+always fits with the MBS on the designed crossing. ``--direction trailing``: both periods of trailing
+trains ("Trailing"). One JSON line per case, then a table.
 """
 
 import argparse
@@ -21,12 +26,12 @@ from service.diagnosis.diagnose import diagnose  # noqa: E402
 from service.diagnosis.proof import PROOF_CASES, evaluate_case, proof_periods  # noqa: E402
 
 
-def main(names, forward, model_discrepancy=True):
+def main(names, forward, model_discrepancy=True, geometry="designed", direction="facing"):
     rows = []
     with ProcessPoolExecutor(2) as pool:
         for name in names:
             started = time.perf_counter()
-            baseline, under_test = proof_periods(name, forward=forward)
+            baseline, under_test = proof_periods(name, forward=forward, geometry=geometry, direction=direction)
             report = diagnose(baseline, under_test, "XO-PROOF", executor=pool, model_discrepancy=model_discrepancy)
             verdict = evaluate_case(name, report)
             verdict.update(elapsed_s=round(time.perf_counter() - started, 1),
@@ -39,7 +44,7 @@ def main(names, forward, model_discrepancy=True):
                            plausible_by_signature=sorted(m for m, e in report["signatures"].items() if e["plausible"]))
             rows.append(verdict)
             print(json.dumps(verdict, default=str), flush=True)
-    print(f"\n| case ({forward} periods) | named | main parameters (true -> found) | fit before -> after | noise floor "
+    print(f"\n| case ({forward} periods, {geometry} crossing, {direction}) | named | main parameters (true -> found) | fit before -> after | noise floor "
           "| calibration misfit | discrepancy weight | best ranked (fit_after) | pass |")
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
@@ -56,9 +61,15 @@ if __name__ == "__main__":
                         help="the model the periods are made with [mbs]")
     parser.add_argument("--no-discrepancy", action="store_true",
                         help="compare the calibrated simulation as it is, without the baseline's model-form discrepancy")
+    parser.add_argument("--geometry", choices=("designed", "uk"), default="designed",
+                        help="the hidden crossing's geometry of the MBS periods [designed]")
+    parser.add_argument("--direction", choices=("facing", "trailing"), default="facing",
+                        help="the trains' direction over the crossing [facing]")
     parser.add_argument("cases", nargs="*", metavar="case", help=f"proof cases [all]: {', '.join(PROOF_CASES)}")
     args = parser.parse_args()
     unknown = [c for c in args.cases if c not in PROOF_CASES]
     if unknown:
         parser.error(f"unknown case(s) {', '.join(unknown)}; known: {', '.join(PROOF_CASES)}")
-    main(args.cases or list(PROOF_CASES), args.forward, not args.no_discrepancy)
+    if args.geometry != "designed" and args.forward != "mbs":
+        parser.error("--geometry needs the MBS periods (--forward mbs)")
+    main(args.cases or list(PROOF_CASES), args.forward, not args.no_discrepancy, args.geometry, args.direction)

@@ -10,6 +10,7 @@ sensor noise and a jitter of the measured impact location are added.
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -25,6 +26,22 @@ HIDDEN_CROSSING = replace(
     sleeper_mass_kg=135.0, sensor_gain=0.45, sensor_cutoff_hz=1400.0, geometry_shift_m=0.01,
     lateral_mean_mm=1.2, lateral_std_mm=3.6,
 )
+UK_CROSSING_PROFILES = "uk_56E1_R245_1in9.25_profiles.json"   # sim/data: the S&C benchmark's measured crossing
+
+
+@lru_cache(maxsize=None)
+def hidden_crossing(geometry: str = "designed"):
+    """The hidden crossing of the MBS periods. ``"designed"``: the diagnosis' own designed 1:9 crossing;
+    ``"uk"``: the measured UK 56E1 1:9.25 benchmark crossing (crossing-profiles/1), another crossing geometry
+    than the one the diagnosis simulates, standing in for an independent simulator's own crossing design."""
+    if geometry == "designed":
+        return HIDDEN_CROSSING
+    if geometry == "uk":
+        from sim.profiles import DATA_DIR
+        return replace(HIDDEN_CROSSING, profiles_json=(DATA_DIR / UK_CROSSING_PROFILES).read_text(), geometry_shift_m=0.0)
+    raise ValueError(f"geometry must be 'designed' or 'uk', got {geometry!r}")
+
+
 # The same for the second model form (the reduced moving-track model of model.py)
 HIDDEN_CROSSING_REDUCED = replace(
     model.DEFAULT,
@@ -91,16 +108,22 @@ PROOF_CASES = {
 BASELINE_CASE = dict(speed_kmh=(110.0, 150.0), seed=211)
 
 
-def proof_periods(name: str, n_wheels: int = 80, forward: str = "mbs") -> tuple[ResponseSet, ResponseSet]:
-    """(baseline, under test) of a proof case. 'none' uses two halves of one healthy period."""
+def proof_periods(name: str, n_wheels: int = 80, forward: str = "mbs", geometry: str = "designed",
+                  direction: str = "facing") -> tuple[ResponseSet, ResponseSet]:
+    """(baseline, under test) of a proof case. 'none' uses two halves of one healthy period.
+    ``geometry`` (MBS periods only): the hidden crossing's geometry (``hidden_crossing``); ``direction``:
+    the trains' direction over the crossing, both periods."""
     case = PROOF_CASES[name]
+    if geometry != "designed" and forward != "mbs":
+        raise ValueError("another crossing geometry needs the MBS periods")
+    common = dict(forward=forward, crossing=hidden_crossing(geometry), direction=direction)
     if name == "none":
-        healthy = simulate_period(n_wheels=2 * n_wheels, speed_kmh=case["speed_kmh"], seed=case["seed"], forward=forward)
+        healthy = simulate_period(n_wheels=2 * n_wheels, speed_kmh=case["speed_kmh"], seed=case["seed"], **common)
         order = np.random.default_rng(case["seed"]).permutation(healthy.n_wheels)
         return healthy.subset(order[:n_wheels]), healthy.subset(order[n_wheels:])
-    baseline = simulate_period(n_wheels=n_wheels, forward=forward, **BASELINE_CASE)
+    baseline = simulate_period(n_wheels=n_wheels, **common, **BASELINE_CASE)
     under_test = simulate_period(case["effect"], n_wheels=n_wheels, speed_kmh=case["speed_kmh"], seed=case["seed"],
-                                 forward=forward)
+                                 **common)
     return baseline, under_test
 
 
