@@ -17,6 +17,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from .evaluation import FORWARD_MODELS, Evaluator
+from .metric import robust_centre_sigma
 from .responses import ResponseSet
 
 # The calibrated parameters are the forward model's (mbs_model.CALIBRATED: ballast and pad stiffness, contact
@@ -45,13 +46,13 @@ def _apply(base, calibrated, u: np.ndarray):
 
 
 def _robust_centre_spread(x):
-    q25, q50, q75 = np.percentile(x, [25, 50, 75])
-    return q50, max((q75 - q25) / 1.349, 1e-6)
+    centre, sigma = robust_centre_sigma(x)
+    return centre, max(sigma, 1e-6)
 
 
 def initial_guess(baseline: ResponseSet, evaluator: Evaluator, base, iterations: int = 2):
-    """Impact location and lateral spread from the impact locations (median, IQR: a late second impact is an
-    outlier, not spread),
+    """Impact location and lateral spread from the impact locations (median, IQR on the median's side of the
+    crossing: a late second impact or a knuckle hit is an outlier, not spread),
     gain from the impact magnitude; closed form, iterated on the simulated response."""
     lo_hi = {p.name: p.bounds for p in FORWARD_MODELS[evaluator.forward].CALIBRATED}
     measured_centre, measured_spread = _robust_centre_spread(baseline.impact_x_m)

@@ -78,7 +78,10 @@ def _irregularity_starts(context):
         wavelengths = np.concatenate([g * np.exp(np.arange(-4, 5) * IRREGULARITY_SCAN_STEP) for g in guesses])
     else:
         wavelengths = np.exp(np.arange(np.log(0.035), np.log(0.4), IRREGULARITY_SCAN_STEP))
-    return _grid(wavelength_m=np.unique(np.round(wavelengths, 5)), amplitude_mm=[0.03],
+    # two depths: once the wheel loses contact over the irregularity the response is strongly non-linear in
+    # the depth, and one depth can rank the wavelengths wrongly (measured on the MBS irregularity period:
+    # at 0.03 mm the true 0.080 m scores 0.77 against 0.57 at 0.097 m; at 0.06 mm 0.40 against 0.52)
+    return _grid(wavelength_m=np.unique(np.round(wavelengths, 5)), amplitude_mm=[0.03, 0.06],
                  phase_rad=[0.0, 2 * np.pi / 3, 4 * np.pi / 3])
 
 

@@ -88,7 +88,15 @@ def fit_candidate(candidate: Candidate, evaluator: Evaluator, calibrated, contex
         starts.append((objective(u), u, label))
     starts.sort(key=lambda item: item[0])
     if candidate.second_scan:
-        for f0, u0, _ in starts[:2]:
+        # around the best two starts of distinct first parameters (an irregularity's wavelength): the best two
+        # starts are often one wavelength at two phases, and one basin of a multimodal misfit
+        seeds = []
+        for f0, u0, _ in starts:
+            if all(abs(u0[0] - s[0]) > 1e-9 for s in seeds):
+                seeds.append(u0)
+            if len(seeds) == 2:
+                break
+        for u0 in seeds:
             for start in candidate.second_scan(values_of(u0), context):
                 u = np.array([p.to_unit(np.clip(start[p.name], *p.bounds)) for p in params])
                 starts.append((objective(u), u, ""))

@@ -26,7 +26,8 @@ per speed group ``b`` (weights w_b = share of measured wheels):
 
 The means of the histories and spectra are taken over the *core* wheels
 (``core_wheels``): those whose impact lies within CORE_SPREAD robust
-standard deviations (IQR / 1.349) of the median impact location. A wheel
+standard deviations (IQR / 1.349, over the impacts on the median's side of the crossing: nose or wing
+knuckle, ``robust_centre_sigma``) of the median impact location. A wheel
 far off the lateral mean meets the wing rail's knuckle or the nose tip
 first and takes a hit of several times the typical one at another place
 (a few per cent of the wheels on the MBS crossing: 90-170 g at x < 0.13 m
@@ -59,12 +60,39 @@ FREQUENCIES_HZ = np.geomspace(10.0, 1000.0, 36)
 CORE_SPREAD = 3.0
 
 
-def core_wheels(impact_x_m: np.ndarray) -> np.ndarray:
-    """Mask of the wheels whose impact lies within CORE_SPREAD robust standard deviations of the median."""
-    x = np.asarray(impact_x_m, float)
+# There is no nose before the theoretical point: an impact this far before it (m) is a hit on the wing rail
+# at its knuckle (trailing wheels far off the lateral mean: -0.43 to -0.31 m; facing ones: -0.29 to -0.26 m),
+# not the nose's. Between the two places no wheel takes its largest hit (none at -0.31 to +0.03 m on the
+# trailing baseline), so a fixed boundary splits them where a gap between sorted impacts does not: the
+# facing irregularity's halves open gaps of 0.32 m along the nose, the trailing knuckle lies 0.34 m off.
+NOSE_SIDE_START_X_M = -0.1
+
+
+def robust_centre_sigma(x) -> tuple[float, float]:
+    """(median, IQR / 1.349) of the impact locations on the side of the crossing that holds the median, m:
+    the nose's (x >= NOSE_SIDE_START_X_M) or the wing knuckle's.
+
+    On a trailing crossing a quarter to a third of the wheels (those far off the lateral mean) take their
+    largest hit at the wing rail's knuckle, 0.3-0.45 m before the theoretical point: an interquartile range
+    over all of them spans both places. Impacts spread along an irregularity or a worn length lie on the
+    nose's side and still count with their spread.
+    """
+    x = np.asarray(x, float)
+    centre = float(np.median(x))
+    side = (x >= NOSE_SIDE_START_X_M) == (centre >= NOSE_SIDE_START_X_M)
+    if side.any():
+        x = x[side]
     q25, q50, q75 = np.percentile(x, [25, 50, 75])
-    sigma = max((q75 - q25) / 1.349, 0.002)   # 2 mm: the sensors' timing scatter (ingest accuracy)
-    return np.abs(x - q50) <= CORE_SPREAD * sigma
+    return float(q50), float((q75 - q25) / 1.349)
+
+
+def core_wheels(impact_x_m: np.ndarray) -> np.ndarray:
+    """Mask of the wheels whose impact lies within CORE_SPREAD robust standard deviations of the median
+    (on the median's side of the crossing, ``robust_centre_sigma``)."""
+    x = np.asarray(impact_x_m, float)
+    centre, sigma = robust_centre_sigma(x)
+    sigma = max(sigma, 0.002)   # 2 mm: the sensors' timing scatter (ingest accuracy)
+    return np.abs(x - centre) <= CORE_SPREAD * sigma
 
 
 @dataclass

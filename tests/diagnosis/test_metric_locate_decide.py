@@ -5,7 +5,7 @@ import pytest
 
 from service.diagnosis.fitting import CandidateFit, decide, penalised
 from service.diagnosis.locate import locate, residual_peaks, track_peaks
-from service.diagnosis.metric import misfit, misfit_parts, split_half_noise_floor, summarise
+from service.diagnosis.metric import core_wheels, misfit, misfit_parts, split_half_noise_floor, summarise
 from service.diagnosis.responses import ResponseSet, speed_bin_edges
 from service.diagnosis.signatures import screen
 
@@ -49,6 +49,24 @@ def test_location_term_sees_a_shift_of_the_impacts():
     parts = misfit_parts(summarise(r, edges), summarise(shifted, edges))
     assert parts.location == pytest.approx(np.log1p((0.02 / 0.025) ** 2), rel=1e-6)
     assert parts.time == pytest.approx(0.0, abs=1e-12)
+
+
+def test_core_wheels_keep_the_nose_impacts_when_a_third_of_the_wheels_hit_the_knuckle():
+    # the trailing MBS baseline (lateral 1.2 +- 3.6 mm): 28 of 80 wheels take their largest hit at the wing
+    # rail's knuckle, x = -0.43 to -0.31 m, the rest at the nose near 0.2 m (docs/diagnosis.md, "Trailing")
+    rng = np.random.default_rng(7)
+    nose = rng.normal(0.21, 0.012, 52)
+    knuckle = rng.uniform(-0.43, -0.31, 28)
+    x = np.concatenate([nose, knuckle])
+    core = core_wheels(x)
+    assert not core[52:].any()
+    assert core[:52].mean() > 0.95
+    # an interquartile range over all wheels would span both places and keep every wheel
+    q25, q50, q75 = np.percentile(x, [25, 50, 75])
+    assert np.all(np.abs(x - q50) <= 3.0 * (q75 - q25) / 1.349)
+    # impacts spread along an irregularity, with a gap between the nose's and the second ones, all count
+    spread = np.concatenate([rng.uniform(0.14, 0.28, 50), rng.uniform(0.6, 0.8, 30)])
+    assert core_wheels(spread).all()
 
 
 def test_split_half_noise_floor_scales_with_the_noise():

@@ -28,8 +28,8 @@ def pool():
 
 # Cases known not to pass, with the measured figure (docs/diagnosis.md, proof table).
 KNOWN_FAILURES: dict[str, str] = {
-    "rail_pad_degradation": "named and fitted (ratio 0.295, fit 0.127 -> 0.045) but declined by significance "
-                            "rule 4: the drop 0.082 is 2.9 noise floors (0.0283, which now carries the baseline's "
+    "rail_pad_degradation": "named and fitted (ratio 0.336, fit 0.129 -> 0.052) but declined by significance "
+                            "rule 4: the drop 0.077 is 2.7 noise floors (0.0289, which carries the baseline's "
                             "scatter through the model-form discrepancy), 3 are required",
 }
 
@@ -77,3 +77,12 @@ def test_other_crossing_geometry_never_names_a_wrong_mechanism(case, pool):
     if case == "rail_geometry_wear":
         assert evaluate_case(case, report)["passed"], report["significance"]
 
+
+# Trailing trains (docs/diagnosis.md, "Trailing"): a quarter to a third of the wheels hit the wing rail's
+# knuckle instead of the nose; the core wheels are the nose's (metric.robust_centre_sigma), so a voided
+# sleeper is named and fitted as on facing periods (before: lateral_wheel_spread, a wrong mechanism).
+def test_trailing_period_names_and_fits_a_hanging_sleeper(pool):
+    baseline, under_test = proof_periods("hanging_sleeper", direction="trailing")
+    report = diagnose(baseline, under_test, "XO-PROOF", executor=pool)
+    verdict = evaluate_case("hanging_sleeper", report)
+    assert verdict["passed"], verdict
