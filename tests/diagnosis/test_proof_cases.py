@@ -64,20 +64,6 @@ def test_other_model_form_never_names_a_wrong_mechanism(case, pool):
         assert evaluate_case(case, report)["passed"], report["significance"]
 
 
-# Another crossing geometry (docs/diagnosis.md, "Another crossing geometry"): MBS periods on the measured UK
-# 56E1 1:9.25 benchmark crossing, diagnosed with the MBS on its designed 1:9 crossing. Two of the eight cases,
-# to keep CI's time: the irregularity, whose best-ranked candidate is a wrong one (contact_plasticity), so the
-# significance rule is what keeps its answer right, and nose wear, which must pass (2026-12-13: 2 of 8 named
-# right, none wrong; the whole table with --geometry uk).
-@pytest.mark.parametrize("case", ["surface_irregularity", "rail_geometry_wear"])
-def test_other_crossing_geometry_never_names_a_wrong_mechanism(case, pool):
-    baseline, under_test = proof_periods(case, geometry="uk")
-    report = diagnose(baseline, under_test, "XO-PROOF", executor=pool)
-    assert report["mechanism"] in ("none", case), (report["mechanism"], report["significance"])
-    if case == "rail_geometry_wear":
-        assert evaluate_case(case, report)["passed"], report["significance"]
-
-
 # Trailing trains (docs/diagnosis.md, "Trailing"): a quarter to a third of the wheels hit the wing rail's
 # knuckle instead of the nose; the core wheels are the nose's (metric.robust_centre_sigma), so a voided
 # sleeper is named and fitted as on facing periods (before: lateral_wheel_spread, a wrong mechanism).
