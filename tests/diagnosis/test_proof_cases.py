@@ -54,8 +54,11 @@ def test_concealed_effect_is_named_fitted_and_improves_the_fit(case, pool):
 # The other model form (docs/diagnosis.md, "Another model form"): periods made with the reduced moving-track
 # model, diagnosed with the MBS. What must hold there is that the diagnosis never names a wrong mechanism
 # (it may decline, `none`, when the MBS cannot follow the other form's response to the effect); nose wear is
-# named (2026-12-13: 2 of 8 named right, none wrong).
-@pytest.mark.parametrize("case", list(PROOF_CASES))
+# named (2026-12-13: 2 of 8 named right, none wrong). Four of the eight cases, to keep CI under 40 minutes (the
+# whole table: benchmarks/diagnosis_proof_table.py --forward reduced): none and the wear, which must pass, the
+# pads and the wear, which named a wrong mechanism without the discrepancy, and the lateral spread, whose
+# best-ranked candidate is a wrong one.
+@pytest.mark.parametrize("case", ["none", "rail_pad_degradation", "lateral_wheel_spread", "rail_geometry_wear"])
 def test_other_model_form_never_names_a_wrong_mechanism(case, pool):
     baseline, under_test = proof_periods(case, forward="reduced")
     report = diagnose(baseline, under_test, "XO-PROOF", executor=pool)
