@@ -16,7 +16,7 @@ import hashlib
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -351,6 +351,24 @@ def _wheel_path(options: SimulationOptions, n_out: int, substeps: int, output_st
     return hi - speed * t_sub
 
 
+def as_built_sample(table, x_m: np.ndarray, lateral_mm: float, contact: dict):
+    """The contact table as the crossing was built, at wheel positions ``x_m`` (m).
+
+    ``contact.x_shift_m``: the running surface lies this far further along x than designed;
+    ``contact.x_scale``: its lengths about ``contact.x_scale_centre_m`` (m from the TP) are this many times
+    the designed ones (a shorter or longer dip between wing and nose); ``contact.rise_scale``: the parts'
+    heights under the wheel are this many times the designed ones (a shallower or deeper dip). A few shape
+    values of a crossing as built that the diagnosis calibrates without building new tables."""
+    x_shift_m = float(contact.get("x_shift_m", 0.0))
+    x_scale = float(contact.get("x_scale", 1.0))
+    x_centre_m = float(contact.get("x_scale_centre_m", 0.0))
+    rise_scale = float(contact.get("rise_scale", 1.0))
+    if x_scale <= 0 or rise_scale <= 0:
+        raise ParameterError(f"contact.x_scale and contact.rise_scale must be > 0, got {x_scale}, {rise_scale}")
+    sample = table.at(x_centre_m + (np.asarray(x_m, float) - x_shift_m - x_centre_m) / x_scale, lateral_mm)
+    return replace(sample, rise_mm=sample.rise_mm * rise_scale)
+
+
 def run_case(case: Case, lateral_mm: np.ndarray, solver: HHTSolver | None = None):
     """Integrate the case for each lateral offset in ``lateral_mm`` (one batch) and return outputs."""
     options = case.options
@@ -365,10 +383,9 @@ def run_case(case: Case, lateral_mm: np.ndarray, solver: HHTSolver | None = None
     P = len(table.parts)
     rise = np.empty((len(x_sub), B, P))
     hertz = np.empty((len(x_sub), B, P))
-    # contact.x_shift_m: the running surface as built lies this far further along x than designed
-    x_shift_m = float(case.spec.parameters.get("contact", {}).get("x_shift_m", 0.0))
+    contact = case.spec.parameters.get("contact", {})
     for b, lat in enumerate(lateral_mm):
-        sample = table.at(x_sub - x_shift_m, float(lat))
+        sample = as_built_sample(table, x_sub, float(lat), contact)
         r_mm = sample.rise_mm
         for modify in case.spec.rise_modifiers:
             r_mm = modify(x_sub, table.parts, r_mm)

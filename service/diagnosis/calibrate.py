@@ -3,14 +3,16 @@
 The uncertain parameters — ballast and pad stiffness (first and third
 characteristic frequencies, seed 002 Figs. 9-10), Hertz contact stiffness
 (high-frequency content, Fig. 11b), the sensor's gain and mounting
-low-pass cut-off, and the wheels' lateral spread (the impact-location
-distribution, seed 000 Fig. 17) — are fitted so the reduced model
-reproduces the baseline's mean aligned response, its global wavelet
+low-pass cut-off, the crossing's shape as built (where the nose takes the
+wheel, the length and depth of the dip before it) and the wheels' lateral
+spread (the impact-location distribution, seed 000 Fig. 17) — are fitted so
+the forward model reproduces the baseline's mean aligned response, its global wavelet
 spectrum and its impact locations (the misfit of ``metric.py``).
 """
 
 from __future__ import annotations
 
+from concurrent.futures import Executor
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
@@ -69,22 +71,59 @@ def initial_guess(baseline: ResponseSet, evaluator: Evaluator, base, iterations:
     return guess
 
 
-def calibrate(baseline: ResponseSet, base=None, max_evaluations: int = 200,
-              evaluator: Evaluator | None = None, forward: str = "mbs") -> Calibration:
-    """Bounded fit (Powell in unit coordinates) of the forward model's CALIBRATED parameters to the baseline."""
-    evaluator = evaluator or Evaluator.for_measured(baseline, forward=forward)
-    model = FORWARD_MODELS[evaluator.forward]
-    calibrated = model.CALIBRATED
-    start = initial_guess(baseline, evaluator, base if base is not None else model.DEFAULT)
+def _scored_start(job) -> tuple[float, object, dict, int]:
+    baseline, evaluator, base, overrides = job
+    before = evaluator.n_evaluations
+    guess = initial_guess(baseline, evaluator, replace(base, **overrides))
+    return evaluator.best_gain(guess)[0], guess, overrides, evaluator.n_evaluations - before
+
+
+def best_start(baseline: ResponseSet, evaluator: Evaluator, base, starts,
+               executor: Executor | None = None) -> tuple[object, list]:
+    """The closed-form initial guess from each of ``starts`` (overrides of ``base``), scored with the gain
+    profiled out; the best one and every (start, misfit). ``executor`` scores the starts in parallel.
+
+    The crossing's shape values (mbs_model.CALIBRATION_STARTS) need it: the misfit is rugged in them (a dip
+    of another length puts the wheel's landing elsewhere, so the impact-aligned history and the place move
+    together) and a local search from the designed shape stays next to it."""
+    jobs = [(baseline, evaluator, base, overrides) for overrides in starts]
+    scored = list(executor.map(_scored_start, jobs)) if executor else [_scored_start(j) for j in jobs]
+    if executor:
+        evaluator.n_evaluations += sum(n for *_, n in scored)
+    best = min(range(len(scored)), key=lambda i: scored[i][0])
+    return scored[best][1], [(o, round(m, 4)) for m, _, o, _ in scored]
+
+
+def _powell(evaluator: Evaluator, start, fitted, max_evaluations: int):
     values = asdict(start)
-    u0 = np.array([p.to_unit(np.clip(values[p.name], *p.bounds)) for p in calibrated])
+    u0 = np.array([p.to_unit(np.clip(values[p.name], *p.bounds)) for p in fitted])
 
     def objective(u):
-        return evaluator.best_gain(_apply(start, calibrated, u))[0]
+        return evaluator.best_gain(_apply(start, fitted, u))[0]
 
-    result = minimize(objective, u0, method="Powell", bounds=[(0, 1)] * len(calibrated),
+    result = minimize(objective, u0, method="Powell", bounds=[(0, 1)] * len(fitted),
                       options={"maxfev": max_evaluations, "xtol": 1e-3, "ftol": 1e-4})
-    best = _apply(start, calibrated, result.x)
+    return _apply(start, fitted, result.x)
+
+
+def calibrate(baseline: ResponseSet, base=None, max_evaluations: int = 200,
+              evaluator: Evaluator | None = None, forward: str = "mbs",
+              executor: Executor | None = None) -> Calibration:
+    """Bounded fit (Powell in unit coordinates) of the forward model's CALIBRATED parameters to the baseline.
+
+    From the best of the model's CALIBRATION_STARTS (crossing shapes), in two blocks: every value but the
+    shape's scales (``max_evaluations``), then the shape with the impact's shift (SHAPE_EVALUATIONS). Ten
+    values in one Powell search of the same budget converged less (designed baseline 0.0253 against 0.0218
+    for the eight values alone, the scales wandering to 1.08 and 1.15 for a crossing built as designed)."""
+    evaluator = evaluator or Evaluator.for_measured(baseline, forward=forward)
+    model = FORWARD_MODELS[evaluator.forward]
+    shape = getattr(model, "SHAPE_PARAMETERS", ())
+    start, _ = best_start(baseline, evaluator, base if base is not None else model.DEFAULT,
+                          getattr(model, "CALIBRATION_STARTS", ({},)), executor)
+    best = _powell(evaluator, start, [p for p in model.CALIBRATED if p.name not in shape], max_evaluations)
+    if shape:
+        best = _powell(evaluator, best, [p for p in model.CALIBRATED if p.name in shape + ("geometry_shift_m",)],
+                       model.SHAPE_EVALUATIONS)
     best = replace(best, sensor_gain=best.sensor_gain * evaluator.best_gain(best)[1])
     parts = evaluator.misfit_parts(best)
     return Calibration(best, parts.total, {"time": parts.time, "gws": parts.gws, "location": parts.location},

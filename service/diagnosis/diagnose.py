@@ -75,12 +75,16 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     baseline = baseline.window(WINDOW_S)
     under_test = under_test.window(WINDOW_S)
     baseline_evaluator = Evaluator.for_measured(baseline, forward=forward)
-    calibration = calibrate(baseline, max_evaluations=calibration_evaluations, evaluator=baseline_evaluator)
+    calibration = calibrate(baseline, max_evaluations=calibration_evaluations, evaluator=baseline_evaluator,
+                            executor=executor)
     calibrated = calibration.parameters
     if profiles is not None:
         if forward != "mbs":
             raise ValueError("measured profiles need the MBS forward model")
-        calibrated = replace(calibrated, profiles_json=_profiles_text(profiles))
+        # the measured profiles are the crossing's shape as built: the designed shape's calibrated scales do
+        # not apply to them (the shift stays: it also carries where the sensor sees the impact)
+        calibrated = replace(calibrated, profiles_json=_profiles_text(profiles), geometry_x_scale=1.0,
+                             geometry_rise_scale=1.0)
 
     evaluator = Evaluator.for_measured(under_test, forward=forward)
     noise_floor = split_half_noise_floor(under_test, evaluator.edges)

@@ -40,6 +40,12 @@ G = 9.80665
 _SET = get_parameters(PARAMETER_SET)
 
 
+# The designed crossing's lengths are scaled about where its wheels move from the wing rail to the nose
+# (impacts near 0.21 m), so a scale changes the dip's length around the landing; the shift, calibrated with
+# it, places the impact.
+GEOMETRY_SCALE_CENTRE_M = 0.2
+
+
 @dataclass(frozen=True)
 class CalibratedCrossing:
     """The uncertain values of the MBS crossing, defaults from the parameter set (seed 000 Tables 1-2)."""
@@ -52,6 +58,8 @@ class CalibratedCrossing:
     sensor_gain: float = 1.0
     sensor_cutoff_hz: float = 4500.0        # mounting low-pass (2nd order Butterworth); 4500 Hz ~ none at 10 kHz
     geometry_shift_m: float = 0.0           # the running surface as built lies this far further along x
+    geometry_x_scale: float = 1.0           # its lengths from the TP, as a multiple of the designed ones
+    geometry_rise_scale: float = 1.0        # the running parts' heights under the wheel, as a multiple
     lateral_mean_mm: float = _SET["contact"]["lateral_spread_mean_mm"]
     lateral_std_mm: float = max(_SET["contact"]["lateral_spread_std_mm"], 1.5)
     # measured crossing-profiles/1 document (JSON text) for the period under test: the contact tables of the
@@ -63,7 +71,9 @@ class CalibratedCrossing:
                           "pad_stiffness_N_per_m": self.pad_stiffness_N_per_m,
                           "crossing_mass_kg_per_m": self.crossing_mass_kg_per_m,
                           "sleeper_mass_kg": self.sleeper_mass_kg},
-                "contact": {"hertz_factor": self.hertz_factor, "x_shift_m": self.geometry_shift_m}}
+                "contact": {"hertz_factor": self.hertz_factor, "x_shift_m": self.geometry_shift_m,
+                            "x_scale": self.geometry_x_scale, "x_scale_centre_m": GEOMETRY_SCALE_CENTRE_M,
+                            "rise_scale": self.geometry_rise_scale}}
 
 
 DEFAULT = CalibratedCrossing()
@@ -76,8 +86,17 @@ CALIBRATED = (
     FittedParameter("sleeper_mass_kg", (50.0, 500.0), "kg", log_scale=True),
     FittedParameter("sensor_cutoff_hz", (150.0, 4500.0), "Hz", log_scale=True),
     FittedParameter("geometry_shift_m", (-0.15, 0.25), "m"),
+    FittedParameter("geometry_x_scale", (0.3, 1.6), "", log_scale=True),
+    FittedParameter("geometry_rise_scale", (0.3, 2.0), "", log_scale=True),
     FittedParameter("lateral_std_mm", (0.2, 12.0), "mm", log_scale=True),
 )
+
+# Where the calibration starts in the crossing's shape (calibrate.best_start): the designed one and shorter,
+# shallower or deeper dips; the misfit is rugged in these two values, so a local search needs a start near.
+CALIBRATION_STARTS = tuple({"geometry_x_scale": xs, "geometry_rise_scale": rs}
+                           for xs in (0.45, 0.7, 1.0, 1.4) for rs in (0.4, 0.7, 1.0, 1.4))
+SHAPE_PARAMETERS = ("geometry_x_scale", "geometry_rise_scale")   # calibrated after the others (calibrate.py)
+SHAPE_EVALUATIONS = 40
 
 LATERAL_LIMIT_MM = 12.0     # inside the contact tables' lateral range
 

@@ -170,6 +170,30 @@ def test_parameter_overrides_replace_the_set_values_and_calibrate_the_contact(de
         run(parameter_overrides={"track": 1.0})
 
 
+def test_as_built_shape_maps_the_designed_table_and_changes_the_landing(designed):
+    """contact.x_scale reads the designed table at centre + (x - shift - centre) / scale and
+    contact.rise_scale multiplies its heights (what the diagnosis calibrates for a crossing as built,
+    mbs_model.CALIBRATED). A longer or shallower dip lands the wheel on the nose more gently (measured:
+    262 kN designed; x 1.3: 214 kN; x 0.8: 325 kN; heights x 0.5: 156 kN; x 1.5: 362 kN)."""
+    from sim.simulation import as_built_sample, build_case
+
+    table = build_case(SimulationOptions(vehicle="wheel")).table
+    x = np.linspace(-0.4, 0.9, 27)
+    mapped = as_built_sample(table, x, 1.2, {"x_shift_m": 0.01, "x_scale": 0.6, "x_scale_centre_m": 0.2,
+                                             "rise_scale": 0.7})
+    direct = table.at(0.2 + (x - 0.01 - 0.2) / 0.6, 1.2)
+    np.testing.assert_allclose(mapped.rise_mm, 0.7 * direct.rise_mm)
+    np.testing.assert_allclose(mapped.hertz_N_per_m15, direct.hertz_N_per_m15)
+    base = designed.to_dict()["peak_contact_force_kN"]
+    force = {k: run(parameter_overrides={"contact": c}).to_dict()["peak_contact_force_kN"]
+             for k, c in {"longer": {"x_scale": 1.3}, "shorter": {"x_scale": 0.8},
+                          "shallower": {"rise_scale": 0.5}, "deeper": {"rise_scale": 1.5}}.items()}
+    assert force["longer"] < base < force["shorter"]
+    assert force["shallower"] < base < force["deeper"]
+    with pytest.raises(ParameterError, match="x_scale"):
+        run(parameter_overrides={"contact": {"x_scale": 0.0}})
+
+
 def test_irregularity_phase_moves_the_sine_along_the_crossing():
     from sim.effects.base import ModelSpec
 
