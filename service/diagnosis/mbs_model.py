@@ -58,7 +58,7 @@ class CalibratedCrossing:
     sensor_gain: float = 1.0
     sensor_cutoff_hz: float = 4500.0        # mounting low-pass (2nd order Butterworth); 4500 Hz ~ none at 10 kHz
     geometry_shift_m: float = 0.0           # the running surface as built lies this far further along x
-    geometry_x_scale: float = 1.0           # its lengths from the TP, as a multiple of the designed ones
+    geometry_x_scale: float = 1.0           # its lengths about GEOMETRY_SCALE_CENTRE_M, as a multiple of the designed ones
     geometry_rise_scale: float = 1.0        # the running parts' heights under the wheel, as a multiple
     lateral_mean_mm: float = _SET["contact"]["lateral_spread_mean_mm"]
     lateral_std_mm: float = max(_SET["contact"]["lateral_spread_std_mm"], 1.5)

@@ -21,7 +21,7 @@ def _start(crossing):
 
 @pytest.mark.slow
 def test_the_calibration_starts_at_the_shape_the_crossing_was_built_with():
-    designed, designed_scores = _start(HIDDEN_CROSSING)
+    designed, _ = _start(HIDDEN_CROSSING)
     assert (designed.geometry_x_scale, designed.geometry_rise_scale) == (1.0, 1.0)
     short = replace(HIDDEN_CROSSING, geometry_x_scale=0.6, geometry_rise_scale=0.6)
     shortened, short_scores = _start(short)
