@@ -122,7 +122,7 @@ def calibrate(baseline: ResponseSet, base=None, max_evaluations: int = 200,
                           getattr(model, "CALIBRATION_STARTS", ({},)), executor)
     best = _powell(evaluator, start, [p for p in model.CALIBRATED if p.name not in shape], max_evaluations)
     if shape:
-        best = _powell(evaluator, best, [p for p in model.CALIBRATED if p.name in shape + ("geometry_shift_m",)],
+        best = _powell(evaluator, best, [p for p in model.CALIBRATED if p.name in model.SHAPE_BLOCK],
                        model.SHAPE_EVALUATIONS)
     best = replace(best, sensor_gain=best.sensor_gain * evaluator.best_gain(best)[1])
     parts = evaluator.misfit_parts(best)

@@ -91,7 +91,7 @@ def fit_candidate(candidate: Candidate, evaluator: Evaluator, calibrated, contex
         # around the best two starts of distinct first parameters (an irregularity's wavelength): the best two
         # starts are often one wavelength at two phases, and one basin of a multimodal misfit
         seeds = []
-        for f0, u0, _ in starts:
+        for _, u0, _ in starts:
             if all(abs(u0[0] - s[0]) > 1e-9 for s in seeds):
                 seeds.append(u0)
             if len(seeds) == 2:

@@ -96,6 +96,7 @@ CALIBRATED = (
 CALIBRATION_STARTS = tuple({"geometry_x_scale": xs, "geometry_rise_scale": rs}
                            for xs in (0.45, 0.7, 1.0, 1.4) for rs in (0.4, 0.7, 1.0, 1.4))
 SHAPE_PARAMETERS = ("geometry_x_scale", "geometry_rise_scale")   # calibrated after the others (calibrate.py)
+SHAPE_BLOCK = SHAPE_PARAMETERS + ("geometry_shift_m",)   # the second block: the shape with where it puts the impact
 SHAPE_EVALUATIONS = 40
 
 LATERAL_LIMIT_MM = 12.0     # inside the contact tables' lateral range
