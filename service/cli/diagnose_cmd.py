@@ -23,12 +23,12 @@ def run(args) -> int:
 
     from service.diagnosis.diagnose import diagnose
     from service.diagnosis.jobs import candidate_mechanisms
-    from service.diagnosis.loading import load_directory
+    from service.diagnosis.loading import load_period_directories
     from service.diagnosis.residuals import residuals_from_assessment_file
 
     residuals = residuals_from_assessment_file(args.assessment) if args.assessment else None
-    baseline = load_directory(args.baseline)
-    under_test = load_directory(args.recordings)
+    # one direction of travel in both periods (the one they share with the most wheels)
+    baseline, under_test = load_period_directories(args.baseline, args.recordings)
     mechanisms = candidate_mechanisms(args.profiles)
     if args.workers > 1:
         with ProcessPoolExecutor(args.workers) as pool:
@@ -43,7 +43,7 @@ def run(args) -> int:
         return 0
     m = report["mismatch"]
     print(f"crossing {report['crossing_id']}: {report['n_wheels']['under_test']} wheels under test, "
-          f"{report['n_wheels']['baseline']} baseline")
+          f"{report['n_wheels']['baseline']} baseline, {report['model']['direction']}")
     print(f"mismatch: impacts x {m['x_m'][0]:.3f}-{m['x_m'][1]:.3f} m, "
           f"{m['time_s_after_impact'][0] * 1e3:.1f}-{m['time_s_after_impact'][1] * 1e3:.1f} ms after impact, "
           f"{m['band_hz'][0]:.0f}-{m['band_hz'][1]:.0f} Hz")

@@ -72,6 +72,10 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     if baseline.n_wheels < 8 or under_test.n_wheels < 8:
         raise ValueError(f"the diagnosis needs at least 8 regular wheels on each side "
                          f"(baseline {baseline.n_wheels}, under test {under_test.n_wheels})")
+    if baseline.direction != under_test.direction:
+        # a facing and a trailing wheel hit the crossing at different places (loading.load_periods picks one)
+        raise ValueError(f"the baseline is {baseline.direction} and the period under test {under_test.direction}: "
+                         "a diagnosis compares one direction of travel")
     baseline = baseline.window(WINDOW_S)
     under_test = under_test.window(WINDOW_S)
     baseline_evaluator = Evaluator.for_measured(baseline, forward=forward)
@@ -158,7 +162,8 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
         "calibration": dict(calibration.to_dict(),
                             discrepancy=discrepancy.to_dict(), baseline_noise_floor=_round(baseline_noise_floor)),
         "n_wheels": {"baseline": baseline.n_wheels, "under_test": under_test.n_wheels},
-        "model": {"forward_model": FORWARD_MODEL_NAMES[forward], "window_s": list(WINDOW_S)},
+        "model": {"forward_model": FORWARD_MODEL_NAMES[forward], "window_s": list(WINDOW_S),
+                  "direction": under_test.direction},
         "elapsed_s": round(time.perf_counter() - started, 2),
     }
     if plot_path is not None:

@@ -11,7 +11,7 @@ from service.exceptions import InvalidRequest
 
 from .candidates import MECHANISMS
 from .diagnose import diagnose
-from .loading import load_files
+from .loading import load_periods
 from .residuals import check_residuals, residuals_from_assessment_file
 
 
@@ -62,8 +62,7 @@ def run_diagnosis(payload: dict) -> dict:
     check a subset of ``mechanisms`` and smaller ``max_evaluations`` (per candidate, default 45) and
     ``calibration_evaluations`` (default 150). Returns the diagnosis.md report."""
     crossing_id = (payload.get("crossing") or {}).get("id", "")
-    baseline = load_files(payload.get("baseline") or [], "baseline period")
-    under_test = load_files(payload.get("recordings") or [], "recordings period")
+    baseline, under_test = load_periods(payload.get("baseline") or [], payload.get("recordings") or [])
     mechanisms = _mechanisms(payload)
     residuals = payload_residuals(payload)
     pool = _pool(int(payload.get("workers", 2)))

@@ -10,7 +10,6 @@ ingest's aligned histories keep 15 ms.
 
 from __future__ import annotations
 
-from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -42,7 +41,8 @@ def _acceleration_segments(path, installation) -> list[tuple[int, np.ndarray]]:
     return [(start, np.concatenate(parts)) for start, parts in segments]
 
 
-def responses_from_file(path, window_s=(-0.005, 0.050)) -> ResponseSet | None:
+def responses_by_direction(path, window_s=(-0.005, 0.050)) -> dict[str, ResponseSet]:
+    """The regular, unclipped wheels of one recording, one response set per direction of travel."""
     from ingest.pipeline import process_file
     from ingest.reader import read_installation
 
@@ -66,30 +66,41 @@ def responses_from_file(path, window_s=(-0.005, 0.050)) -> ResponseSet | None:
                     vs.append(wheel.speed_kmh)
                     directions.append(wheel.direction)
                     break
-    if not rows:
-        return None
-    direction = Counter(directions).most_common(1)[0][0]
-    keep = [i for i, d in enumerate(directions) if d == direction]
-    return ResponseSet(np.array(rows)[keep], np.array(xs)[keep], np.array(gs)[keep], np.array(vs)[keep], rate, pre,
-                       direction, installation.crossing_id)
+    sets = {}
+    for direction in sorted(set(directions)):
+        keep = [i for i, d in enumerate(directions) if d == direction]
+        sets[direction] = ResponseSet(np.array(rows)[keep], np.array(xs)[keep], np.array(gs)[keep],
+                                      np.array(vs)[keep], rate, pre, direction, installation.crossing_id)
+    return sets
 
 
-def load_directory(directory, window_s=(-0.005, 0.050)) -> ResponseSet:
-    """All recordings of a folder: esahm/1 files (``*.mcap``) or saved response sets (``*.npz``).
+def responses_from_file(path, window_s=(-0.005, 0.050)) -> ResponseSet | None:
+    """The regular, unclipped wheels of one recording in its majority direction (None if it has none)."""
+    sets = responses_by_direction(path, window_s)
+    return max(sets.values(), key=lambda s: s.n_wheels) if sets else None
 
-    Raises :class:`InvalidRequest` naming the folder when it holds none.
-    """
+
+def _recording_files(directory) -> list[Path]:
     folder = Path(directory)
     if not folder.is_dir():
         raise InvalidRequest(f"{folder}: not a folder of recordings")
     files = sorted(folder.glob("*.mcap")) + sorted(folder.glob("*.npz"))
     if not files:
         raise InvalidRequest(f"{folder}: holds no esahm/1 recordings (*.mcap)")
-    return load_files(files, str(folder), window_s)
+    return files
 
 
-def load_files(files, label: str, window_s=(-0.005, 0.050)) -> ResponseSet:
-    """The regular, unclipped wheels of ``files`` as one response set of the majority direction.
+def load_directory(directory, window_s=(-0.005, 0.050)) -> ResponseSet:
+    """All recordings of a folder: esahm/1 files (``*.mcap``) or saved response sets (``*.npz``), in the
+    majority direction.
+
+    Raises :class:`InvalidRequest` naming the folder when it holds none.
+    """
+    return load_files(_recording_files(directory), str(Path(directory)), window_s)
+
+
+def load_by_direction(files, label: str, window_s=(-0.005, 0.050)) -> dict[str, ResponseSet]:
+    """The regular, unclipped wheels of ``files``, one response set per direction of travel.
 
     Raises :class:`InvalidRequest` (naming ``label``) when there is no such
     wheel, or when the recordings disagree on the crossing or the sample rate.
@@ -99,9 +110,10 @@ def load_files(files, label: str, window_s=(-0.005, 0.050)) -> ResponseSet:
         raise InvalidRequest(f"{label}: no recordings in the period")
     sets = []
     for path in files:
-        responses = ResponseSet.load_npz(path) if path.suffix == ".npz" else responses_from_file(path, window_s)
-        if responses is not None:
-            sets.append(responses)
+        if path.suffix == ".npz":
+            sets.append(ResponseSet.load_npz(path))
+        else:
+            sets.extend(responses_by_direction(path, window_s).values())
     if not sets:
         raise InvalidRequest(f"{label}: no regular, unclipped wheel impact in any recording")
     crossings = {s.crossing_id for s in sets}
@@ -110,14 +122,53 @@ def load_files(files, label: str, window_s=(-0.005, 0.050)) -> ResponseSet:
     rates = {s.sample_rate_hz for s in sets}
     if len(rates) > 1:
         raise InvalidRequest(f"{label}: recordings at several sample rates {sorted(rates)}")
-    direction = Counter(s.direction for s in sets for _ in range(s.n_wheels)).most_common(1)[0][0]
-    sets = [s for s in sets if s.direction == direction]
-    common_pre = min(s.pre_impact_samples for s in sets)
-    common_len = min(s.histories_g.shape[1] - s.pre_impact_samples for s in sets)
-    trimmed = [ResponseSet(s.histories_g[:, s.pre_impact_samples - common_pre:s.pre_impact_samples + common_len],
-                           s.impact_x_m, s.impact_g, s.speed_kmh, s.sample_rate_hz, common_pre, s.direction, s.crossing_id)
-               for s in sets]
-    return ResponseSet.concatenate(trimmed)
+    by_direction = {}
+    for direction in sorted({s.direction for s in sets}):
+        same = [s for s in sets if s.direction == direction]
+        common_pre = min(s.pre_impact_samples for s in same)
+        common_len = min(s.histories_g.shape[1] - s.pre_impact_samples for s in same)
+        trimmed = [ResponseSet(s.histories_g[:, s.pre_impact_samples - common_pre:s.pre_impact_samples + common_len],
+                               s.impact_x_m, s.impact_g, s.speed_kmh, s.sample_rate_hz, common_pre, s.direction,
+                               s.crossing_id)
+                   for s in same]
+        by_direction[direction] = ResponseSet.concatenate(trimmed)
+    return by_direction
+
+
+def load_files(files, label: str, window_s=(-0.005, 0.050)) -> ResponseSet:
+    """The regular, unclipped wheels of ``files`` as one response set of the majority direction
+    (``load_by_direction``'s errors)."""
+    return max(load_by_direction(files, label, window_s).values(), key=lambda s: s.n_wheels)
+
+
+def load_periods(baseline_files, recording_files, labels=("baseline period", "recordings period"),
+                 window_s=(-0.005, 0.050)) -> tuple[ResponseSet, ResponseSet]:
+    """(baseline, under test) in one direction of travel: the one both periods hold, with the most wheels on
+    the side that has fewer.
+
+    A crossing is run over both ways, and a facing and a trailing wheel hit it at different places
+    (seed 000 sections 3 and 4): the calibration's baseline and the period under test must be compared in
+    the same direction, whichever direction each period's majority is. Raises :class:`InvalidRequest`
+    naming both periods when they share no direction."""
+    baseline = load_by_direction(baseline_files, labels[0], window_s)
+    under_test = load_by_direction(recording_files, labels[1], window_s)
+    shared = sorted(set(baseline) & set(under_test))
+    if not shared:
+        raise InvalidRequest(f"{labels[0]} has {_wheel_counts(baseline)} and {labels[1]} has "
+                             f"{_wheel_counts(under_test)}: no direction of travel in both; a diagnosis compares "
+                             "the two periods in one direction")
+    direction = max(shared, key=lambda d: (min(baseline[d].n_wheels, under_test[d].n_wheels), d == "facing"))
+    return baseline[direction], under_test[direction]
+
+
+def load_period_directories(baseline_dir, recordings_dir, window_s=(-0.005, 0.050)) -> tuple[ResponseSet, ResponseSet]:
+    """``load_periods`` of two folders of recordings (each named in the errors)."""
+    return load_periods(_recording_files(baseline_dir), _recording_files(recordings_dir),
+                        (str(Path(baseline_dir)), str(Path(recordings_dir))), window_s)
+
+
+def _wheel_counts(sets: dict) -> str:
+    return ", ".join(f"{s.n_wheels} {d} wheels" for d, s in sorted(sets.items()))
 
 
 def write_recording_from_responses(path, responses: ResponseSet, installation=None, wheels_per_passage: int = 8,

@@ -56,3 +56,50 @@ def test_cli_rejects_a_missing_folder(tmp_path, capsys):
 def test_job_rejects_an_empty_period():
     with pytest.raises(InvalidRequest, match="baseline period"):
         run_diagnosis({"baseline": [], "recordings": [], "crossing": {"id": "XO-1"}})
+
+
+@pytest.fixture(scope="module")
+def both_ways(tmp_path_factory):
+    """A baseline run over mostly facing and a period under test mostly trailing (both hold some of each)."""
+    root = tmp_path_factory.mktemp("both_ways")
+    facing = simulate_period(n_wheels=16, seed=6, window_s=(-0.008, 0.06), forward="reduced")
+    trailing = simulate_period(n_wheels=16, seed=7, window_s=(-0.008, 0.06), forward="reduced", direction="trailing")
+    for name, (n_facing, n_trailing) in {"baseline": (12, 4), "under_test": (8, 16)}.items():
+        (root / name).mkdir()
+        write_recording_from_responses(root / name / "f.mcap", facing.subset(np.arange(n_facing)), seed=3)
+        write_recording_from_responses(root / name / "t.mcap", trailing.subset(np.arange(n_trailing)), seed=4)
+    (root / "trailing_only").mkdir()
+    write_recording_from_responses(root / "trailing_only" / "t.mcap", trailing, seed=5)
+    return root
+
+
+def test_both_periods_are_taken_in_the_direction_they_share(both_ways):
+    from service.diagnosis.loading import load_directory, load_period_directories
+
+    # each folder's own majority differs (facing 12 of 16, trailing 16 of 24) ...
+    assert load_directory(both_ways / "baseline").direction == "facing"
+    assert load_directory(both_ways / "under_test").direction == "trailing"
+    # ... the pair is compared in one direction: facing has min(12, 8) = 8 wheels, trailing min(4, 16) = 4
+    baseline, under_test = load_period_directories(both_ways / "baseline", both_ways / "under_test")
+    assert (baseline.direction, under_test.direction) == ("facing", "facing")
+    assert (baseline.n_wheels, under_test.n_wheels) == (12, 8)
+
+
+def test_periods_without_a_shared_direction_are_refused(both_ways, capsys):
+    from service.diagnosis.diagnose import diagnose
+    from service.diagnosis.loading import load_directory
+
+    only_facing = both_ways / "only_facing"
+    only_facing.mkdir()
+    write_recording_from_responses(only_facing / "f.mcap",
+                                   simulate_period(n_wheels=8, seed=8, window_s=(-0.008, 0.06), forward="reduced"), seed=6)
+    code = main(["diagnose", "--baseline", str(only_facing), "--recordings", str(both_ways / "trailing_only"), "--json"])
+    assert code == 2
+    err = capsys.readouterr()
+    assert "only_facing" in err.err and "trailing_only" in err.err and "no direction of travel in both" in err.err
+    assert err.out == ""
+    with pytest.raises(InvalidRequest, match="no direction of travel in both"):
+        run_diagnosis({"baseline": [str(only_facing / "f.mcap")], "recordings": [str(both_ways / "trailing_only" / "t.mcap")],
+                       "crossing": {"id": "XO-PROOF"}})
+    with pytest.raises(ValueError, match="one direction of travel"):
+        diagnose(load_directory(only_facing), load_directory(both_ways / "trailing_only"))
