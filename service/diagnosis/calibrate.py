@@ -53,7 +53,7 @@ def _robust_centre_spread(x):
 
 
 def initial_guess(baseline: ResponseSet, evaluator: Evaluator, base, iterations: int = 2):
-    """Impact location and lateral spread from the impact locations (median, IQR on the median's side of the
+    """Impact location and lateral spread from the impact locations (median, IQR on the nose's side of the
     crossing: a late second impact or a knuckle hit is an outlier, not spread),
     gain from the impact magnitude; closed form, iterated on the simulated response."""
     lo_hi = {p.name: p.bounds for p in FORWARD_MODELS[evaluator.forward].CALIBRATED}

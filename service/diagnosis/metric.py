@@ -26,7 +26,7 @@ per speed group ``b`` (weights w_b = share of measured wheels):
 
 The means of the histories and spectra are taken over the *core* wheels
 (``core_wheels``): those whose impact lies within CORE_SPREAD robust
-standard deviations (IQR / 1.349, over the impacts on the median's side of the crossing: nose or wing
+standard deviations (IQR / 1.349, over the impacts on one side of the crossing, ``impact_side``: nose or wing
 knuckle, ``robust_centre_sigma``) of the median impact location. A wheel
 far off the lateral mean meets the wing rail's knuckle or the nose tip
 first and takes a hit of several times the typical one at another place
@@ -68,18 +68,34 @@ CORE_SPREAD = 3.0
 NOSE_SIDE_START_X_M = -0.1
 
 
-def robust_centre_sigma(x) -> tuple[float, float]:
-    """(median, IQR / 1.349) of the impact locations on the side of the crossing that holds the median, m:
-    the nose's (x >= NOSE_SIDE_START_X_M) or the wing knuckle's.
+# The nose is where a crossing takes its impacts and fatigues (seed 000 section 3.2): its side counts whenever
+# it holds at least this share of the wheels, however many far-off wheels hit the wing's knuckle harder.
+NOSE_SIDE_MIN_SHARE = 0.25
 
-    On a trailing crossing a quarter to a third of the wheels (those far off the lateral mean) take their
+
+def impact_side(x) -> np.ndarray:
+    """Mask of the impacts on the side of the crossing the comparison is made on: the nose's
+    (x >= NOSE_SIDE_START_X_M) when it holds at least NOSE_SIDE_MIN_SHARE of the wheels, else the wing
+    knuckle's."""
+    x = np.asarray(x, float)
+    nose = x >= NOSE_SIDE_START_X_M
+    return nose if nose.mean() >= NOSE_SIDE_MIN_SHARE or not (~nose).any() else ~nose
+
+
+def robust_centre_sigma(x) -> tuple[float, float]:
+    """(median, IQR / 1.349) of the impact locations on the side of the crossing the comparison is made on
+    (``impact_side``: the nose's unless it holds fewer than a quarter of the wheels), m.
+
+    On a trailing crossing a quarter to a half of the wheels (those far off the lateral mean) take their
     largest hit at the wing rail's knuckle, 0.3-0.45 m before the theoretical point: an interquartile range
-    over all of them spans both places. Impacts spread along an irregularity or a worn length lie on the
-    nose's side and still count with their spread.
+    over all of them spans both places. Taking the side of the median instead flips the whole comparison to
+    the knuckle when a change (a softer contact, a weaker nose impact) moves a few more wheels' largest hit
+    there, and the split halves of such a period then disagree on the side (a noise floor of 0.57 on the
+    trailing plasticity period). Impacts spread along an irregularity or a worn length lie on the nose's
+    side and still count with their spread.
     """
     x = np.asarray(x, float)
-    centre = float(np.median(x))
-    side = (x >= NOSE_SIDE_START_X_M) == (centre >= NOSE_SIDE_START_X_M)
+    side = impact_side(x)
     if side.any():
         x = x[side]
     q25, q50, q75 = np.percentile(x, [25, 50, 75])
@@ -88,7 +104,7 @@ def robust_centre_sigma(x) -> tuple[float, float]:
 
 def core_wheels(impact_x_m: np.ndarray) -> np.ndarray:
     """Mask of the wheels whose impact lies within CORE_SPREAD robust standard deviations of the median
-    (on the median's side of the crossing, ``robust_centre_sigma``)."""
+    (on the side of the crossing ``impact_side`` takes, ``robust_centre_sigma``)."""
     x = np.asarray(impact_x_m, float)
     centre, sigma = robust_centre_sigma(x)
     sigma = max(sigma, 0.002)   # 2 mm: the sensors' timing scatter (ingest accuracy)

@@ -69,6 +69,24 @@ def test_core_wheels_keep_the_nose_impacts_when_a_third_of_the_wheels_hit_the_kn
     assert core_wheels(spread).all()
 
 
+def test_the_nose_side_counts_while_it_holds_a_quarter_of_the_wheels():
+    # the trailing plasticity period: a softer contact weakens the nose impact and 45 % of the wheels take
+    # their largest hit at the knuckle; a side taken from the median then flips with a few wheels
+    from service.diagnosis.metric import impact_side, robust_centre_sigma
+
+    rng = np.random.default_rng(11)
+    for n_nose in (36, 44, 20):           # 45 %, 55 % and 25 % of 80 wheels at the nose
+        x = np.concatenate([rng.normal(0.22, 0.01, n_nose), rng.uniform(-0.45, -0.43, 80 - n_nose)])
+        assert impact_side(x)[:n_nose].all() and not impact_side(x)[n_nose:].any()
+        centre, _ = robust_centre_sigma(x)
+        assert 0.19 < centre < 0.25
+        assert core_wheels(x)[:n_nose].mean() > 0.9 and not core_wheels(x)[n_nose:].any()
+    # fewer than a quarter at the nose: the knuckle's impacts are the period's
+    x = np.concatenate([rng.normal(0.22, 0.01, 15), rng.uniform(-0.45, -0.43, 65)])
+    assert robust_centre_sigma(x)[0] < -0.4
+    assert impact_side(np.full(5, -0.44)).all()
+
+
 def test_split_half_noise_floor_scales_with_the_noise():
     rng = np.random.default_rng(2)
     speeds = rng.uniform(110, 150, 60)
