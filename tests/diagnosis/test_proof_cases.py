@@ -65,11 +65,14 @@ def test_other_model_form_never_names_a_wrong_mechanism(case, pool):
         assert evaluate_case(case, report)["passed"], report["significance"]
 
 
-# Trailing trains (docs/diagnosis.md, "Trailing"): a quarter to a third of the wheels hit the wing rail's
-# knuckle instead of the nose; the core wheels are the nose's (metric.robust_centre_sigma), so a voided
-# sleeper is named and fitted as on facing periods (before: lateral_wheel_spread, a wrong mechanism).
-def test_trailing_period_names_and_fits_a_hanging_sleeper(pool):
-    baseline, under_test = proof_periods("hanging_sleeper", direction="trailing")
+# Trailing trains (docs/diagnosis.md, "Trailing"): a quarter to a half of the wheels hit the wing rail's
+# knuckle instead of the nose; the core wheels are the nose's (metric.impact_side), so a voided sleeper is
+# named and fitted as on facing periods (before: lateral_wheel_spread, a wrong mechanism), and so is a softer
+# contact, which moves the period's median impact to the knuckle (with the median's side: declined, noise
+# floor 0.57).
+@pytest.mark.parametrize("case", ["hanging_sleeper", "contact_plasticity"])
+def test_trailing_period_names_and_fits_the_mechanism(case, pool):
+    baseline, under_test = proof_periods(case, direction="trailing")
     report = diagnose(baseline, under_test, "XO-PROOF", executor=pool)
-    verdict = evaluate_case("hanging_sleeper", report)
+    verdict = evaluate_case(case, report)
     assert verdict["passed"], verdict
