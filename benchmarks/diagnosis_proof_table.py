@@ -5,6 +5,7 @@
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py --no-discrepancy [case ...]
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py --geometry uk [case ...]
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py --direction trailing [case ...]
+    /work/venv/bin/python benchmarks/diagnosis_proof_table.py --geometry uk --profiles [case ...]
 
 ``--forward mbs`` (default): the periods are made with the project's MBS (``sim``) on a hidden crossing,
 the proof cases of issue 7. ``--forward reduced``: the same cases made with the reduced moving-track model of
@@ -12,7 +13,9 @@ the proof cases of issue 7. ``--forward reduced``: the same cases made with the 
 acceptance ("Another model form"). ``--geometry uk``: MBS periods on the measured UK 56E1 1:9.25 benchmark
 crossing instead of the designed 1:9 one the diagnosis simulates ("Another crossing geometry"). The diagnosis
 always fits with the MBS on the designed crossing. ``--direction trailing``: both periods of trailing
-trains ("Trailing"). One JSON line per case, then a table.
+trains ("Trailing"). ``--profiles``: the hidden crossing's measured profiles are given to the diagnosis, as
+``shm diagnose --profiles`` does (with ``--geometry uk``: the UK crossing's; "Decisions and gaps").
+One JSON line per case, then a table.
 """
 
 import argparse
@@ -23,16 +26,26 @@ from concurrent.futures import ProcessPoolExecutor
 
 sys.path.insert(0, ".")
 from service.diagnosis.diagnose import diagnose  # noqa: E402
+from service.diagnosis.jobs import candidate_mechanisms  # noqa: E402
 from service.diagnosis.proof import PROOF_CASES, evaluate_case, proof_periods  # noqa: E402
 
 
-def main(names, forward, model_discrepancy=True, geometry="designed", direction="facing"):
+def main(names, forward, model_discrepancy=True, geometry="designed", direction="facing", with_profiles=False):
     rows = []
+    profiles = None
+    if with_profiles:
+        from service.diagnosis.proof import UK_CROSSING_PROFILES
+        from sim.profiles import DATA_DIR
+
+        if geometry != "uk":
+            raise SystemExit("--profiles needs a hidden crossing with measured profiles (--geometry uk)")
+        profiles = str(DATA_DIR / UK_CROSSING_PROFILES)
     with ProcessPoolExecutor(2) as pool:
         for name in names:
             started = time.perf_counter()
             baseline, under_test = proof_periods(name, forward=forward, geometry=geometry, direction=direction)
-            report = diagnose(baseline, under_test, "XO-PROOF", executor=pool, model_discrepancy=model_discrepancy)
+            report = diagnose(baseline, under_test, "XO-PROOF", executor=pool, model_discrepancy=model_discrepancy,
+                              profiles=profiles, mechanisms=candidate_mechanisms(profiles))
             verdict = evaluate_case(name, report)
             verdict.update(elapsed_s=round(time.perf_counter() - started, 1),
                            ranking=[(r["mechanism"], r["score"]) for r in report["ranking"][:3]],
@@ -40,6 +53,7 @@ def main(names, forward, model_discrepancy=True, geometry="designed", direction=
                            noise_floor=report["significance"]["noise_floor"],
                            calibration_misfit=round(report["calibration"]["fit"]["misfit"], 4),
                            discrepancy_weight=round(report["calibration"]["discrepancy"]["weight"], 3),
+                           calibrated_on=report["calibration"]["crossing"],
                            best_ranked=report["ranking"][0],
                            plausible_by_signature=sorted(m for m, e in report["signatures"].items() if e["plausible"]))
             rows.append(verdict)
@@ -65,6 +79,8 @@ if __name__ == "__main__":
                         help="the hidden crossing's geometry of the MBS periods [designed]")
     parser.add_argument("--direction", choices=("facing", "trailing"), default="facing",
                         help="the trains' direction over the crossing [facing]")
+    parser.add_argument("--profiles", action="store_true",
+                        help="give the diagnosis the hidden crossing's measured profiles (needs --geometry uk)")
     parser.add_argument("cases", nargs="*", metavar="case", help=f"proof cases [all]: {', '.join(PROOF_CASES)}")
     args = parser.parse_args()
     unknown = [c for c in args.cases if c not in PROOF_CASES]
@@ -72,4 +88,5 @@ if __name__ == "__main__":
         parser.error(f"unknown case(s) {', '.join(unknown)}; known: {', '.join(PROOF_CASES)}")
     if args.geometry != "designed" and args.forward != "mbs":
         parser.error("--geometry needs the MBS periods (--forward mbs)")
-    main(args.cases or list(PROOF_CASES), args.forward, not args.no_discrepancy, args.geometry, args.direction)
+    main(args.cases or list(PROOF_CASES), args.forward, not args.no_discrepancy, args.geometry, args.direction,
+         args.profiles)

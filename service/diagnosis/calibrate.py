@@ -108,7 +108,7 @@ def _powell(evaluator: Evaluator, start, fitted, max_evaluations: int):
 
 def calibrate(baseline: ResponseSet, base=None, max_evaluations: int = 200,
               evaluator: Evaluator | None = None, forward: str = "mbs",
-              executor: Executor | None = None) -> Calibration:
+              executor: Executor | None = None, fit_shape: bool = True) -> Calibration:
     """Bounded fit (Powell in unit coordinates) of the forward model's CALIBRATED parameters to the baseline.
 
     From the best of the model's CALIBRATION_STARTS (crossing shapes), in two blocks: every value but the
@@ -128,3 +128,28 @@ def calibrate(baseline: ResponseSet, base=None, max_evaluations: int = 200,
     parts = evaluator.misfit_parts(best)
     return Calibration(best, parts.total, {"time": parts.time, "gws": parts.gws, "location": parts.location},
                        evaluator.n_evaluations, evaluator.forward)
+
+
+def calibrate_on_the_closer_crossing(baseline: ResponseSet, evaluator: Evaluator, profiles_json: str | None,
+                                     max_evaluations: int = 150, executor: Executor | None = None):
+    """(calibration, parameters for the period under test, "designed" or "measured profiles").
+
+    Without measured profiles: the designed crossing with its shape calibrated. With them (a crossing-profiles/1
+    document as JSON text), the baseline is calibrated on the measured profiles too, and the crossing that
+    reproduces it better is the baseline's: a crossing of another design than ours (another rail, angle or
+    nose) is far closer to its own measured profiles than to our designed one with calibrated scales (the
+    UK 56E1 1:9.25 baseline: 0.04 against 0.09-0.12, docs/diagnosis.md), and one built as we designed it
+    and worn since is closer to the designed one. Either way the period under test runs on the measured
+    profiles (diagnosis.md: the wear is then background)."""
+    calibration = calibrate(baseline, max_evaluations=max_evaluations, evaluator=evaluator, executor=executor)
+    if profiles_json is None:
+        return calibration, calibration.parameters, "designed"
+    model = FORWARD_MODELS[evaluator.forward]
+    on_profiles = calibrate(baseline, base=replace(model.DEFAULT, profiles_json=profiles_json),
+                            max_evaluations=max_evaluations, evaluator=evaluator, executor=executor, fit_shape=False)
+    if on_profiles.misfit < calibration.misfit:
+        return on_profiles, on_profiles.parameters, "measured profiles"
+    # the measured profiles are the crossing's shape as built: the designed shape's calibrated scales do not
+    # apply to them (the shift stays: it also carries where the sensor sees the impact)
+    return calibration, replace(calibration.parameters, profiles_json=profiles_json,
+                                **{name: 1.0 for name in getattr(model, "SHAPE_PARAMETERS", ())}), "designed"

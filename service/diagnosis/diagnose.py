@@ -5,12 +5,11 @@ from __future__ import annotations
 import json
 import time
 from concurrent.futures import Executor
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from .calibrate import calibrate
+from .calibrate import calibrate_on_the_closer_crossing
 from .discrepancy import BaselineDiscrepancy, matched_noise_floor, matched_summary, shrinkage_weight
 from .candidates import CANDIDATES, MECHANISMS
 from .evaluation import Evaluator
@@ -79,16 +78,11 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     baseline = baseline.window(WINDOW_S)
     under_test = under_test.window(WINDOW_S)
     baseline_evaluator = Evaluator.for_measured(baseline, forward=forward)
-    calibration = calibrate(baseline, max_evaluations=calibration_evaluations, evaluator=baseline_evaluator,
-                            executor=executor)
-    calibrated = calibration.parameters
-    if profiles is not None:
-        if forward != "mbs":
-            raise ValueError("measured profiles need the MBS forward model")
-        # the measured profiles are the crossing's shape as built: the designed shape's calibrated scales do
-        # not apply to them (the shift stays: it also carries where the sensor sees the impact)
-        calibrated = replace(calibrated, profiles_json=_profiles_text(profiles), geometry_x_scale=1.0,
-                             geometry_rise_scale=1.0)
+    if profiles is not None and forward != "mbs":
+        raise ValueError("measured profiles need the MBS forward model")
+    calibration, calibrated, baseline_crossing = calibrate_on_the_closer_crossing(
+        baseline, baseline_evaluator, _profiles_text(profiles) if profiles is not None else None,
+        calibration_evaluations, executor)
 
     evaluator = Evaluator.for_measured(under_test, forward=forward)
     noise_floor = split_half_noise_floor(under_test, evaluator.edges)
@@ -159,7 +153,7 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
                          **{k: (v if isinstance(v, dict) or v is None else _round(v)) for k, v in decision.reasons.items()}},
         "signatures": evidence,
         "screening_order": list(mechanisms),
-        "calibration": dict(calibration.to_dict(),
+        "calibration": dict(calibration.to_dict(), crossing=baseline_crossing,
                             discrepancy=discrepancy.to_dict(), baseline_noise_floor=_round(baseline_noise_floor)),
         "n_wheels": {"baseline": baseline.n_wheels, "under_test": under_test.n_wheels},
         "model": {"forward_model": FORWARD_MODEL_NAMES[forward], "window_s": list(WINDOW_S),
