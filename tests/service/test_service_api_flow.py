@@ -151,7 +151,10 @@ def test_whole_flow(tmp_path, database_url):
 
             payload = session.get(Job, diagnosis.json()["job_id"]).payload
         assert len(payload["baseline"]) == 1 and payload["profiles_id"] == profile.json()["id"]
-        wait_job(client.get, diagnosis.json()["job_id"], engineer)
+        # waited for to its end: a job left running would hold the test cluster's one Dask worker thread, and
+        # the next test's ingest job would wait behind it
+        diagnosis_job = wait_job(client.get, diagnosis.json()["job_id"], engineer, timeout_s=900)
+        assert diagnosis_job["status"] in ("done", "failed"), diagnosis_job
 
         listed = client.get(f"{API}/jobs", params={"crossing_id": CROSSING_ID}, headers=engineer).json()
         assert {j["kind"] for j in listed} == {"ingest", "simulation", "diagnosis"}
