@@ -74,12 +74,6 @@ def responses_by_direction(path, window_s=(-0.005, 0.050)) -> dict[str, Response
     return sets
 
 
-def responses_from_file(path, window_s=(-0.005, 0.050)) -> ResponseSet | None:
-    """The regular, unclipped wheels of one recording in its majority direction (None if it has none)."""
-    sets = responses_by_direction(path, window_s)
-    return max(sets.values(), key=lambda s: s.n_wheels) if sets else None
-
-
 def _recording_files(directory) -> list[Path]:
     folder = Path(directory)
     if not folder.is_dir():
