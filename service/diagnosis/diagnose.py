@@ -61,7 +61,8 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     ``forward``: the forward model (evaluation.FORWARD_MODELS): ``"mbs"``, the project's simulator ``sim``;
     ``"reduced"``, the one-wheel moving-track model of the robustness checks.
     ``profiles``: measured crossing-profiles/1 (a path or the document) of the crossing under test: the MBS
-    then runs the period under test on their contact tables (the baseline keeps the designed crossing), so
+    then runs the period under test on their contact tables (the baseline is calibrated on the designed crossing
+    or on them, whichever reproduces it better: calibrate.calibrate_on_the_closer_crossing), so
     the wear is background and the answer is what remains (diagnosis.md).
     ``model_discrepancy``: add the model-form part of what the calibration leaves on the baseline to every
     simulation of the period under test (discrepancy.py: shrunk by the baseline's own scatter), so the
@@ -87,7 +88,7 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     evaluator = Evaluator.for_measured(under_test, forward=forward)
     noise_floor = split_half_noise_floor(under_test, evaluator.edges)
     baseline_noise_floor = split_half_noise_floor(baseline, baseline_evaluator.edges)
-    # the baseline as recorded at the speeds under test, and the calibrated (designed-crossing) model there:
+    # the baseline as recorded at the speeds under test, and the calibrated baseline model there:
     # their difference is the model form the calibration could not remove (discrepancy.py)
     matched = matched_summary(baseline, evaluator.measured_summary)
     matched_floor = matched_noise_floor(baseline, evaluator.measured_summary)
@@ -121,7 +122,7 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
 
     jobs = [(m, evaluator, calibrated, context, max_evaluations) for m in mechanisms]
     fits: list[CandidateFit] = list(executor.map(fit_one, jobs)) if executor else [fit_one(j) for j in jobs]
-    # rule 5 (fitting.decide): the best-ranked effect added to the calibrated (designed-crossing) model,
+    # rule 5 (fitting.decide): the best-ranked effect added to the calibrated baseline model,
     # scored on the baseline as recorded at the speeds under test
     best = rank(fits, prior if residuals else None)[0] if fits else None
     baseline_with_effect = None
