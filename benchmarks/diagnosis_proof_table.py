@@ -6,6 +6,7 @@
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py --geometry uk [case ...]
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py --direction trailing [case ...]
     /work/venv/bin/python benchmarks/diagnosis_proof_table.py --geometry uk --profiles [case ...]
+    /work/venv/bin/python benchmarks/diagnosis_proof_table.py --vehicle-track other [case ...]
 
 ``--forward mbs`` (default): the periods are made with the project's MBS (``sim``) on a hidden crossing,
 the proof cases of issue 7. ``--forward reduced``: the same cases made with the reduced moving-track model of
@@ -15,6 +16,9 @@ crossing instead of the designed 1:9 one the diagnosis simulates ("Another cross
 always fits with the MBS on the designed crossing. ``--direction trailing``: both periods of trailing
 trains ("Trailing"). ``--profiles``: the hidden crossing's measured profiles are given to the diagnosis, as
 ``shm diagnose --profiles`` does (with ``--geometry uk``: the UK crossing's; "Decisions and gaps").
+``--vehicle-track other``: MBS periods run by another vehicle on another track (``proof.OTHER_VEHICLE_TRACK``:
+wheelset mass, primary suspension, pad and ballast damping, the casting's bending stiffness; "Another vehicle
+and track").
 One JSON line per case, then a table.
 """
 
@@ -30,7 +34,8 @@ from service.diagnosis.jobs import candidate_mechanisms  # noqa: E402
 from service.diagnosis.proof import PROOF_CASES, evaluate_case, proof_periods  # noqa: E402
 
 
-def main(names, forward, model_discrepancy=True, geometry="designed", direction="facing", with_profiles=False):
+def main(names, forward, model_discrepancy=True, geometry="designed", direction="facing", with_profiles=False,
+         vehicle_track="same"):
     rows = []
     profiles = None
     if with_profiles:
@@ -43,7 +48,8 @@ def main(names, forward, model_discrepancy=True, geometry="designed", direction=
     with ProcessPoolExecutor(2) as pool:
         for name in names:
             started = time.perf_counter()
-            baseline, under_test = proof_periods(name, forward=forward, geometry=geometry, direction=direction)
+            baseline, under_test = proof_periods(name, forward=forward, geometry=geometry, direction=direction,
+                                                 vehicle_track=vehicle_track)
             report = diagnose(baseline, under_test, "XO-PROOF", executor=pool, model_discrepancy=model_discrepancy,
                               profiles=profiles, mechanisms=candidate_mechanisms(profiles))
             verdict = evaluate_case(name, report)
@@ -58,7 +64,7 @@ def main(names, forward, model_discrepancy=True, geometry="designed", direction=
                            plausible_by_signature=sorted(m for m, e in report["signatures"].items() if e["plausible"]))
             rows.append(verdict)
             print(json.dumps(verdict, default=str), flush=True)
-    print(f"\n| case ({forward} periods, {geometry} crossing, {direction}) | named | main parameters (true -> found) | fit before -> after | noise floor "
+    print(f"\n| case ({forward} periods, {geometry} crossing, {vehicle_track} vehicle and track, {direction}) | named | main parameters (true -> found) | fit before -> after | noise floor "
           "| calibration misfit | discrepancy weight | best ranked (fit_after) | pass |")
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
@@ -81,12 +87,14 @@ if __name__ == "__main__":
                         help="the trains' direction over the crossing [facing]")
     parser.add_argument("--profiles", action="store_true",
                         help="give the diagnosis the hidden crossing's measured profiles (needs --geometry uk)")
+    parser.add_argument("--vehicle-track", choices=("same", "other"), default="same",
+                        help="the MBS periods' vehicle and track: the diagnosis' own or another [same]")
     parser.add_argument("cases", nargs="*", metavar="case", help=f"proof cases [all]: {', '.join(PROOF_CASES)}")
     args = parser.parse_args()
     unknown = [c for c in args.cases if c not in PROOF_CASES]
     if unknown:
         parser.error(f"unknown case(s) {', '.join(unknown)}; known: {', '.join(PROOF_CASES)}")
-    if args.geometry != "designed" and args.forward != "mbs":
-        parser.error("--geometry needs the MBS periods (--forward mbs)")
+    if (args.geometry != "designed" or args.vehicle_track != "same") and args.forward != "mbs":
+        parser.error("--geometry and --vehicle-track need the MBS periods (--forward mbs)")
     main(args.cases or list(PROOF_CASES), args.forward, not args.no_discrepancy, args.geometry, args.direction,
-         args.profiles)
+         args.profiles, args.vehicle_track)

@@ -65,8 +65,16 @@ class CalibratedCrossing:
     # measured crossing-profiles/1 document (JSON text) for the period under test: the contact tables of the
     # worn crossing instead of the designed one (diagnosis.md: with measured profiles the wear is background)
     profiles_json: str | None = None
+    # values of the parameter set replaced beyond the ones above, as JSON {section: {name: value}}: the proof's
+    # hidden crossing of another vehicle and track (proof.hidden_crossing); the diagnosis never sets it
+    other_overrides_json: str | None = None
 
     def overrides(self) -> dict:
+        other = json.loads(self.other_overrides_json) if self.other_overrides_json else {}
+        own = self._own_overrides()
+        return {section: {**own.get(section, {}), **other.get(section, {})} for section in {*own, *other}}
+
+    def _own_overrides(self) -> dict:
         return {"track": {"ballast_stiffness_N_per_m": self.ballast_stiffness_N_per_m,
                           "pad_stiffness_N_per_m": self.pad_stiffness_N_per_m,
                           "crossing_mass_kg_per_m": self.crossing_mass_kg_per_m,

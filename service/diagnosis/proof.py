@@ -9,6 +9,7 @@ sensor noise and a jitter of the measured impact location are added.
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 from functools import lru_cache
 
@@ -28,17 +29,35 @@ HIDDEN_CROSSING = replace(
 )
 UK_CROSSING_PROFILES = "uk_56E1_R245_1in9.25_profiles.json"   # sim/data: the S&C benchmark's measured crossing
 
+# Another vehicle and track than the diagnosis' parameter set (Wei2020_VIRM_54E1), none of them among the
+# calibrated values: a heavier wheelset on stiffer primary springs (the Manchester benchmark vehicle's
+# 1.22 MN/m and 4 kNs/m; a wheelset of 1400 kg, between the VIRM's 1100 and that vehicle's 1813), the pad
+# and ballast damping of seed 002 Table 1 (Shen2016_MBD: 67.5 and 64 kNs/m against seed 000's 45 and 32)
+# and a casting half as stiff again in bending. An independent simulator has a vehicle and a track of its own.
+OTHER_VEHICLE_TRACK = {
+    "vehicle": {"wheelset_mass_kg": 1400.0, "primary_stiffness_N_per_m": 1.22e6, "primary_damping_Ns_per_m": 4.0e3},
+    "track": {"pad_damping_Ns_per_m": 67.5e3, "ballast_damping_Ns_per_m": 64e3,
+              "crossing_second_moment_m4": 3 * 2.338e-5},
+}
+VEHICLE_TRACKS = ("same", "other")
+
 
 @lru_cache(maxsize=None)
-def hidden_crossing(geometry: str = "designed"):
+def hidden_crossing(geometry: str = "designed", vehicle_track: str = "same"):
     """The hidden crossing of the MBS periods. ``"designed"``: the diagnosis' own designed 1:9 crossing;
     ``"uk"``: the measured UK 56E1 1:9.25 benchmark crossing (crossing-profiles/1), another crossing geometry
-    than the one the diagnosis simulates, standing in for an independent simulator's own crossing design."""
+    than the one the diagnosis simulates, standing in for an independent simulator's own crossing design.
+    ``vehicle_track="other"``: run by another vehicle on another track (OTHER_VEHICLE_TRACK)."""
+    if vehicle_track not in VEHICLE_TRACKS:
+        raise ValueError(f"vehicle_track must be one of {', '.join(VEHICLE_TRACKS)}, got {vehicle_track!r}")
+    crossing = HIDDEN_CROSSING
+    if vehicle_track == "other":
+        crossing = replace(crossing, other_overrides_json=json.dumps(OTHER_VEHICLE_TRACK))
     if geometry == "designed":
-        return HIDDEN_CROSSING
+        return crossing
     if geometry == "uk":
         from sim.profiles import DATA_DIR
-        return replace(HIDDEN_CROSSING, profiles_json=(DATA_DIR / UK_CROSSING_PROFILES).read_text(), geometry_shift_m=0.0)
+        return replace(crossing, profiles_json=(DATA_DIR / UK_CROSSING_PROFILES).read_text(), geometry_shift_m=0.0)
     raise ValueError(f"geometry must be 'designed' or 'uk', got {geometry!r}")
 
 
@@ -109,14 +128,15 @@ BASELINE_CASE = dict(speed_kmh=(110.0, 150.0), seed=211)
 
 
 def proof_periods(name: str, n_wheels: int = 80, forward: str = "mbs", geometry: str = "designed",
-                  direction: str = "facing") -> tuple[ResponseSet, ResponseSet]:
+                  direction: str = "facing", vehicle_track: str = "same") -> tuple[ResponseSet, ResponseSet]:
     """(baseline, under test) of a proof case. 'none' uses two halves of one healthy period.
     ``geometry`` (MBS periods only): the hidden crossing's geometry (``hidden_crossing``); ``direction``:
-    the trains' direction over the crossing, both periods."""
+    the trains' direction over the crossing, both periods; ``vehicle_track`` (MBS periods only): "other" for
+    another vehicle and track than the diagnosis' (OTHER_VEHICLE_TRACK)."""
     case = PROOF_CASES[name]
-    if geometry != "designed" and forward != "mbs":
-        raise ValueError("another crossing geometry needs the MBS periods")
-    common = dict(forward=forward, crossing=hidden_crossing(geometry), direction=direction)
+    if (geometry != "designed" or vehicle_track != "same") and forward != "mbs":
+        raise ValueError("another crossing geometry, vehicle or track needs the MBS periods")
+    common = dict(forward=forward, crossing=hidden_crossing(geometry, vehicle_track), direction=direction)
     if name == "none":
         healthy = simulate_period(n_wheels=2 * n_wheels, speed_kmh=case["speed_kmh"], seed=case["seed"], **common)
         order = np.random.default_rng(case["seed"]).permutation(healthy.n_wheels)

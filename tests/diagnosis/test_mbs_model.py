@@ -62,3 +62,20 @@ def test_measured_profiles_replace_the_designed_contact_tables(designed):
     # later and harder (measured 0.34 m, 84-108 g against 0.19-0.22 m, 35-48 g designed)
     assert np.median(out.impact_x_m) > np.median(designed.impact_x_m) + 0.05
     assert np.median(out.impact_g) > 1.5 * np.median(designed.impact_g)
+
+
+def test_the_proofs_other_vehicle_and_track_reach_the_simulator_beside_the_calibrated_values(designed):
+    from service.diagnosis.proof import OTHER_VEHICLE_TRACK, hidden_crossing
+
+    other = hidden_crossing("designed", "other")
+    overrides = other.overrides()
+    assert overrides["vehicle"] == OTHER_VEHICLE_TRACK["vehicle"]
+    # the calibrated values stay in their section beside the other track's damping and bending stiffness
+    assert overrides["track"]["pad_stiffness_N_per_m"] == other.pad_stiffness_N_per_m
+    assert overrides["track"]["pad_damping_Ns_per_m"] == OTHER_VEHICLE_TRACK["track"]["pad_damping_Ns_per_m"]
+    assert mbs_model.DEFAULT.overrides().keys() == {"track", "contact"}
+    heavier = mbs_model.simulate(CASES, replace(mbs_model.DEFAULT, other_overrides_json=other.other_overrides_json),
+                                 window_s=WINDOW_S)
+    assert not np.allclose(heavier.histories_g, designed.histories_g, atol=0.5)
+    with pytest.raises(ValueError, match="vehicle_track"):
+        hidden_crossing("designed", "another")
