@@ -29,7 +29,6 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 sys.path.insert(0, os.environ.get("SHM_BENCH_SIM_ROOT", ROOT))
 
 from sim.simulation import SimulationOptions, build_case, run_case, simulate  # noqa: E402
-from sim.solver.assembly import assemble  # noqa: E402
 
 
 def one_passage(repeats: int = 5) -> tuple[float, dict]:

@@ -80,6 +80,12 @@ def measured_side(results: list, traffic: Traffic | None = None) -> MeasuredSide
     if len(ids) != 1:
         where = str(Path(results[0].file).parent)
         raise InvalidRequest(f"{where}: one crossing per assessment, found crossing_id {sorted(ids)}")
+    positions = {float(r.installation.accelerometer_x_m) for r in results}
+    if len(positions) != 1:
+        # the simulated side puts its sensor where the recordings' accelerometer is (simulated._options)
+        where = str(Path(results[0].file).parent)
+        raise InvalidRequest(f"{where}: one accelerometer position per assessment, found accelerometer_x_m "
+                             f"{sorted(positions)} m")
     wheels = [w for r in results for w in r.wheels]
     traffic = traffic or select_traffic(wheels)
     filters = {"speed_kmh": traffic.speed_kmh, "direction": traffic.direction}

@@ -33,9 +33,12 @@ class SimulatedSide:
 def _options(installation, traffic, profiles, wheels: int, seed: int):
     from sim.simulation import SimulationOptions
 
+    # the simulated sensor sits where the recordings' accelerometer is (recording-format.md accelerometer_x_m),
+    # not at the parameter set's 0.30 m
     return SimulationOptions(angle=installation.crossing_angle, rail=installation.rail_profile,
                              direction=traffic.direction, speed_kmh=traffic.speed_kmh_median,
-                             profiles=profiles, wheels=wheels, seed=seed)
+                             profiles=profiles, wheels=wheels, seed=seed,
+                             parameter_overrides={"track": {"sensor_x_m": float(installation.accelerometer_x_m)}})
 
 
 def simulate_condition(installation, traffic, profiles=None, wheels: int = 200, seed: int = 0) -> SimulatedSide:

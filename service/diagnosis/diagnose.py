@@ -76,6 +76,10 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
         # a facing and a trailing wheel hit the crossing at different places (loading.load_periods picks one)
         raise ValueError(f"the baseline is {baseline.direction} and the period under test {under_test.direction}: "
                          "a diagnosis compares one direction of travel")
+    if baseline.sensor_x_m != under_test.sensor_x_m:
+        # the baseline's model-form discrepancy is the one seen at its sensor (loading.load_periods refuses too)
+        raise ValueError(f"the baseline's accelerometer is at {baseline.sensor_x_m} m and the period under test's at "
+                         f"{under_test.sensor_x_m} m: a diagnosis compares one sensor position")
     baseline = baseline.window(WINDOW_S)
     under_test = under_test.window(WINDOW_S)
     baseline_evaluator = Evaluator.for_measured(baseline, forward=forward)
@@ -158,7 +162,7 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
                             discrepancy=discrepancy.to_dict(), baseline_noise_floor=_round(baseline_noise_floor)),
         "n_wheels": {"baseline": baseline.n_wheels, "under_test": under_test.n_wheels},
         "model": {"forward_model": FORWARD_MODEL_NAMES[forward], "window_s": list(WINDOW_S),
-                  "direction": under_test.direction},
+                  "direction": under_test.direction, "sensor_x_m": under_test.sensor_x_m},
         "elapsed_s": round(time.perf_counter() - started, 2),
     }
     if plot_path is not None:

@@ -40,7 +40,7 @@ def design_cases(measured: ResponseSet, edges: np.ndarray, wheels_per_group: int
             continue
         speeds.append(np.full(wheels_per_group, float(np.median(measured.speed_kmh[sel]))))
         draws.append(lateral[order])
-    return WheelCases(np.concatenate(speeds), np.concatenate(draws), measured.direction)
+    return WheelCases(np.concatenate(speeds), np.concatenate(draws), measured.direction, measured.sensor_x_m)
 
 
 @dataclass
@@ -74,7 +74,8 @@ class Evaluator:
                                                     sample_rate_hz=self.measured.sample_rate_hz, window_s=self.window_s)
         histories = out.histories_g[:, : self.measured.histories_g.shape[1]]
         return ResponseSet(histories, out.impact_x_m, out.impact_g, out.speed_kmh, self.measured.sample_rate_hz,
-                           self.measured.pre_impact_samples, self.measured.direction, self.measured.crossing_id)
+                           self.measured.pre_impact_samples, self.measured.direction, self.measured.crossing_id,
+                           self.measured.sensor_x_m)
 
     def summary(self, simulated: ResponseSet) -> Summary:
         summary = summarise(simulated, self.edges, FREQUENCIES_HZ)

@@ -70,7 +70,8 @@ def responses_by_direction(path, window_s=(-0.005, 0.050)) -> dict[str, Response
     for direction in sorted(set(directions)):
         keep = [i for i, d in enumerate(directions) if d == direction]
         sets[direction] = ResponseSet(np.array(rows)[keep], np.array(xs)[keep], np.array(gs)[keep],
-                                      np.array(vs)[keep], rate, pre, direction, installation.crossing_id)
+                                      np.array(vs)[keep], rate, pre, direction, installation.crossing_id,
+                                      float(installation.accelerometer_x_m))
     return sets
 
 
@@ -116,6 +117,10 @@ def load_by_direction(files, label: str, window_s=(-0.005, 0.050)) -> dict[str, 
     rates = {s.sample_rate_hz for s in sets}
     if len(rates) > 1:
         raise InvalidRequest(f"{label}: recordings at several sample rates {sorted(rates)}")
+    positions = {s.sensor_x_m for s in sets}
+    if len(positions) > 1:
+        raise InvalidRequest(f"{label}: recordings of accelerometers at several positions {sorted(positions)} m "
+                             "(accelerometer_x_m); a period is of one sensor")
     by_direction = {}
     for direction in sorted({s.direction for s in sets}):
         same = [s for s in sets if s.direction == direction]
@@ -123,7 +128,7 @@ def load_by_direction(files, label: str, window_s=(-0.005, 0.050)) -> dict[str, 
         common_len = min(s.histories_g.shape[1] - s.pre_impact_samples for s in same)
         trimmed = [ResponseSet(s.histories_g[:, s.pre_impact_samples - common_pre:s.pre_impact_samples + common_len],
                                s.impact_x_m, s.impact_g, s.speed_kmh, s.sample_rate_hz, common_pre, s.direction,
-                               s.crossing_id)
+                               s.crossing_id, s.sensor_x_m)
                    for s in same]
         by_direction[direction] = ResponseSet.concatenate(trimmed)
     return by_direction
@@ -146,6 +151,12 @@ def load_periods(baseline_files, recording_files, labels=("baseline period", "re
     naming both periods when they share no direction."""
     baseline = load_by_direction(baseline_files, labels[0], window_s)
     under_test = load_by_direction(recording_files, labels[1], window_s)
+    # the calibration's model-form discrepancy is the baseline's at its sensor: another position sees another
+    # response of the same crossing
+    sensor_b, sensor_t = (next(iter(sets.values())).sensor_x_m for sets in (baseline, under_test))
+    if sensor_b != sensor_t:
+        raise InvalidRequest(f"{labels[0]} has its accelerometer at {sensor_b} m and {labels[1]} at {sensor_t} m "
+                             "(accelerometer_x_m): a diagnosis compares the two periods at one sensor position")
     shared = sorted(set(baseline) & set(under_test))
     if not shared:
         raise InvalidRequest(f"{labels[0]} has {_wheel_counts(baseline)} and {labels[1]} has "

@@ -157,13 +157,17 @@ def simulate(cases: WheelCases, p: CalibratedCrossing, e: EffectSettings = Effec
     speed_kmh = np.asarray(cases.speed_kmh, float)
     lateral = lateral_offsets_mm(cases, p, e)
     effects = sim_effects(e)
+    overrides = p.overrides()
+    if cases.sensor_x_m is not None:
+        # the recordings' accelerometer (recording-format.md accelerometer_x_m), not the parameter set's 0.30 m
+        overrides["track"] = {**overrides.get("track", {}), "sensor_x_m": float(cases.sensor_x_m)}
     n = speed_kmh.size
     records, positions = {}, {}
     for v in np.unique(speed_kmh):
         idx = np.flatnonzero(speed_kmh == v)
         options = SimulationOptions(speed_kmh=float(v), direction=cases.direction, effects=effects, vehicle=vehicle,
                                     substeps=substeps, x_window_m=path_window_m(cases.direction, float(v), window_s),
-                                    parameter_overrides=p.overrides(), parameters=PARAMETER_SET,
+                                    parameter_overrides=overrides, parameters=PARAMETER_SET,
                                     profiles=json.loads(p.profiles_json) if p.profiles_json else None)
         integ, x_out, *_ = run_batched(build_case(options), lateral[idx], workers=1)
         acc = integ.observed["sensor_acc"]          # (n_out, B), m/s^2, up positive

@@ -97,6 +97,7 @@ class WheelCases:
     speed_kmh: np.ndarray
     lateral_draw: np.ndarray   # standard-normal draw, scaled by the lateral spread
     direction: str = "facing"
+    sensor_x_m: float | None = None   # the accelerometer's position (m); None: the model's own (0.30 m)
 
 
 @dataclass
@@ -260,7 +261,8 @@ def simulate(
             out_x[k] = x
             out_force[k] = F
     # sensor: distance decay, gain, mounting low-pass
-    decay = np.exp(-np.abs(out_x - p.sensor_x_m) / p.sensor_decay_length_m)
+    sensor_x_m = p.sensor_x_m if cases.sensor_x_m is None else cases.sensor_x_m
+    decay = np.exp(-np.abs(out_x - sensor_x_m) / p.sensor_decay_length_m)
     sensed = out_acc * decay * p.sensor_gain
     if p.sensor_cutoff_hz < 0.45 * fs_sim:
         sos = butter(2, p.sensor_cutoff_hz, fs=fs_sim, output="sos")

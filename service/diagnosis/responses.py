@@ -24,6 +24,7 @@ class ResponseSet:
     pre_impact_samples: int
     direction: str = "facing"
     crossing_id: str = ""
+    sensor_x_m: float = 0.30      # the accelerometer's position on the crossing (recording-format.md accelerometer_x_m)
 
     def __post_init__(self):
         self.histories_g = np.atleast_2d(np.asarray(self.histories_g, float))
@@ -45,7 +46,8 @@ class ResponseSet:
     def subset(self, index) -> "ResponseSet":
         index = np.asarray(index)
         return ResponseSet(self.histories_g[index], self.impact_x_m[index], self.impact_g[index], self.speed_kmh[index],
-                           self.sample_rate_hz, self.pre_impact_samples, self.direction, self.crossing_id)
+                           self.sample_rate_hz, self.pre_impact_samples, self.direction, self.crossing_id,
+                           self.sensor_x_m)
 
     def window(self, window_s: tuple) -> "ResponseSet":
         """The same wheels cut to ``window_s`` (s after impact); raises if the histories are shorter."""
@@ -56,19 +58,21 @@ class ResponseSet:
             raise ValueError(f"aligned histories cover {self.time_s()[0]:.4f}..{self.time_s()[-1]:.4f} s, "
                              f"the diagnosis needs {window_s[0]}..{window_s[1]} s")
         return ResponseSet(self.histories_g[:, start:self.pre_impact_samples + post], self.impact_x_m, self.impact_g,
-                           self.speed_kmh, self.sample_rate_hz, pre, self.direction, self.crossing_id)
+                           self.speed_kmh, self.sample_rate_hz, pre, self.direction, self.crossing_id, self.sensor_x_m)
 
     def save_npz(self, path) -> None:
         np.savez_compressed(path, histories_g=self.histories_g, impact_x_m=self.impact_x_m, impact_g=self.impact_g,
                             speed_kmh=self.speed_kmh, sample_rate_hz=self.sample_rate_hz,
                             pre_impact_samples=self.pre_impact_samples, direction=self.direction,
-                            crossing_id=self.crossing_id)
+                            crossing_id=self.crossing_id, sensor_x_m=self.sensor_x_m)
 
     @classmethod
     def load_npz(cls, path) -> "ResponseSet":
         with np.load(path, allow_pickle=False) as d:
+            # sets saved before the sensor's position was kept are of the default installation's 0.30 m
+            sensor_x_m = float(d["sensor_x_m"]) if "sensor_x_m" in d.files else 0.30
             return cls(d["histories_g"], d["impact_x_m"], d["impact_g"], d["speed_kmh"], float(d["sample_rate_hz"]),
-                       int(d["pre_impact_samples"]), str(d["direction"]), str(d["crossing_id"]))
+                       int(d["pre_impact_samples"]), str(d["direction"]), str(d["crossing_id"]), sensor_x_m)
 
     @classmethod
     def concatenate(cls, sets: list["ResponseSet"]) -> "ResponseSet":
@@ -77,9 +81,11 @@ class ResponseSet:
             if s.sample_rate_hz != first.sample_rate_hz or s.histories_g.shape[1] != first.histories_g.shape[1] \
                     or s.pre_impact_samples != first.pre_impact_samples:
                 raise ValueError("response sets differ in sample rate or window")
+            if s.sensor_x_m != first.sensor_x_m:
+                raise ValueError(f"response sets of accelerometers at {first.sensor_x_m} m and {s.sensor_x_m} m")
         return cls(np.concatenate([s.histories_g for s in sets]), np.concatenate([s.impact_x_m for s in sets]),
                    np.concatenate([s.impact_g for s in sets]), np.concatenate([s.speed_kmh for s in sets]),
-                   first.sample_rate_hz, first.pre_impact_samples, first.direction, first.crossing_id)
+                   first.sample_rate_hz, first.pre_impact_samples, first.direction, first.crossing_id, first.sensor_x_m)
 
 
 def speed_bin_edges(speed_kmh: np.ndarray, max_bins: int = 3, min_wheels_per_bin: int = 8, min_relative_spread: float = 0.08) -> np.ndarray:

@@ -104,7 +104,7 @@ def report_page(doc: dict) -> str:
     cid = doc.get("crossing_id") or "crossing"
     period = doc.get("period") or {}
     versions = doc.get("versions") or {}
-    out = [f'<p class="meta"><a href="/crossings">all crossings</a></p>',
+    out = ['<p class="meta"><a href="/crossings">all crossings</a></p>',
            f"<h1>Crossing {escape(cid)}</h1>",
            f'<p>{stage_badge(doc.get("stage"))} &nbsp; trend: <strong>{escape(str(doc.get("trend")))}</strong></p>',
            f'<p class="meta">period {escape(str(period.get("from", "?")))} to {escape(str(period.get("to", "?")))}; '

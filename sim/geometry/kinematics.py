@@ -127,7 +127,6 @@ def kinematic_trajectory(table_or_surface, lateral_mm: float = 0.0, *, load_kn: 
                                           load_kn * 1e3)
     parts = table.parts
     in_zone = (x >= zone_m[0]) & (x <= zone_m[1])
-    z_zone = np.where(in_zone, wheel_z, np.inf)
     # The wheel drop: the deepest fall below the highest level reached earlier in the zone
     # (a raised wing rail first lifts the wheel, then falls away under it).
     z_before = np.maximum.accumulate(np.where(in_zone, wheel_z, -np.inf))

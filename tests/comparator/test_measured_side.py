@@ -95,3 +95,23 @@ def test_too_few_wheels_names_the_file(recording):
     _, result, path = recording
     with pytest.raises(InvalidRequest, match=r"a\.mcap: 0 regular unclipped wheels"):
         measured_side([result], Traffic(direction="trailing", speed_kmh=(10.0, 20.0), speed_kmh_median=15.0))
+
+
+def test_the_simulated_sensor_is_the_recordings_accelerometer_and_one_per_assessment(recording, tmp_path):
+    from dataclasses import replace
+
+    from service.comparator.measured import Traffic
+    from service.exceptions import InvalidRequest
+    from sim.simulation import build_case
+
+    _, result, _ = recording
+    traffic = Traffic(direction="facing", speed_kmh=(125.0, 145.0), speed_kmh_median=135.0)
+    moved = replace(result.installation, accelerometer_x_m=0.55)
+    options = simulated._options(moved, traffic, None, wheels=1, seed=0)
+    assert build_case(options).track.meta["sensor_x_m"] == 0.55
+    assert build_case(simulated._options(result.installation, traffic, None, 1, 0)).track.meta["sensor_x_m"] == 0.30
+    passages = _passages(np.random.default_rng(5), 2, 1, "trailing", 150.0, 0.225)
+    other = make_recording(default_installation(crossing_id="XO-T", accelerometer_x_m=0.55), passages, seed=5)
+    other.write(tmp_path / "b.mcap")
+    with pytest.raises(InvalidRequest, match=r"one accelerometer position per assessment.*\[0.3, 0.55\]"):
+        measured_side([result, process_file(tmp_path / "b.mcap")])

@@ -103,3 +103,44 @@ def test_periods_without_a_shared_direction_are_refused(both_ways, capsys):
                        "crossing": {"id": "XO-PROOF"}})
     with pytest.raises(ValueError, match="one direction of travel"):
         diagnose(load_directory(only_facing), load_directory(both_ways / "trailing_only"))
+
+
+@pytest.fixture(scope="module")
+def two_sensors(tmp_path_factory):
+    """The same wheels recorded by an accelerometer at the default 0.30 m and one at 0.60 m."""
+    from ingest.synthetic import default_installation
+
+    root = tmp_path_factory.mktemp("two_sensors")
+    period = simulate_period(n_wheels=8, seed=9, window_s=(-0.008, 0.06), forward="reduced")
+    for name, x_m in {"at_030": 0.30, "at_060": 0.60}.items():
+        (root / name).mkdir()
+        write_recording_from_responses(root / name / "r.mcap", period, seed=7,
+                                       installation=default_installation(crossing_id="XO-PROOF", accelerometer_x_m=x_m))
+    (root / "mixed").mkdir()
+    for name in ("at_030", "at_060"):
+        (root / "mixed" / f"{name}.mcap").write_bytes((root / name / "r.mcap").read_bytes())
+    return root
+
+
+def test_the_recordings_accelerometer_position_is_kept_and_one_per_comparison(two_sensors, tmp_path, capsys):
+    from service.diagnosis.diagnose import diagnose
+    from service.diagnosis.loading import load_period_directories
+    from service.diagnosis.responses import ResponseSet
+
+    at_060 = load_directory(two_sensors / "at_060")
+    assert at_060.sensor_x_m == 0.60 and load_directory(two_sensors / "at_030").sensor_x_m == 0.30
+    assert at_060.window((-0.005, 0.05)).subset([0, 1]).sensor_x_m == 0.60
+    at_060.save_npz(tmp_path / "s.npz")
+    assert ResponseSet.load_npz(tmp_path / "s.npz").sensor_x_m == 0.60
+    # a period holds one sensor; the two periods of a diagnosis share it (the baseline's discrepancy is its sensor's)
+    with pytest.raises(InvalidRequest, match=r"mixed.*several positions \[0.3, 0.6\]"):
+        load_directory(two_sensors / "mixed")
+    code = main(["diagnose", "--baseline", str(two_sensors / "at_030"), "--recordings", str(two_sensors / "at_060"),
+                 "--json"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "at_030" in err and "at_060" in err and "one sensor position" in err
+    with pytest.raises(InvalidRequest, match="one sensor position"):
+        load_period_directories(two_sensors / "at_030", two_sensors / "at_060")
+    with pytest.raises(ValueError, match="one sensor position"):
+        diagnose(load_directory(two_sensors / "at_030"), at_060)

@@ -79,3 +79,11 @@ def test_the_proofs_other_vehicle_and_track_reach_the_simulator_beside_the_calib
     assert not np.allclose(heavier.histories_g, designed.histories_g, atol=0.5)
     with pytest.raises(ValueError, match="vehicle_track"):
         hidden_crossing("designed", "another")
+
+
+def test_the_simulated_sensor_sits_where_the_recordings_accelerometer_is(designed):
+    at_default = mbs_model.simulate(replace(CASES, sensor_x_m=0.30), mbs_model.DEFAULT, window_s=WINDOW_S)
+    np.testing.assert_allclose(at_default.histories_g, designed.histories_g, rtol=1e-9, atol=1e-9)
+    # a sensor 0.6 m further on (past the next sleeper) sees the impact near 0.21 m weaker
+    far = mbs_model.simulate(replace(CASES, sensor_x_m=0.90), mbs_model.DEFAULT, window_s=WINDOW_S)
+    assert np.abs(far.histories_g[:, 50]).mean() < 0.8 * np.abs(designed.histories_g[:, 50]).mean()

@@ -4,7 +4,6 @@ Every invalid file must raise RecordingError naming the file and the rule, from
 both validate_file and process_file (which then returns nothing).
 """
 
-import io
 import os
 
 import numpy as np

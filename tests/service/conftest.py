@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 from sqlalchemy import create_engine, text
 
+from service.settings import Settings
 from tests.service.factories import make_settings
 
 PG_URL = os.environ.get("SHM_TEST_DATABASE_URL")

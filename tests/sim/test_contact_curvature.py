@@ -21,7 +21,6 @@ ISOLATED_LOG_JUMP = 0.3   # a 35 % excursion at one x whose two neighbours agree
 def worst_isolated_jump(table, zone=(-0.6, 1.6)):
     x = table.x_m
     inside = (x[1:-1] > zone[0]) & (x[1:-1] < zone[1])
-    worst = 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
         log_c = np.log(np.where(table.hertz_N_per_m15 > 0, table.hertz_N_per_m15, np.nan))
     before, mid, after = log_c[:, :-2, :], log_c[:, 1:-1, :], log_c[:, 2:, :]
