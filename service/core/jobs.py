@@ -63,6 +63,8 @@ def simulation_options(*, crossing: Crossing, request: dict[str, Any], profiles_
         "lateral_mm": float(request.get("lateral_mm", 0.0)),
         "effects": list(request.get("effect", [])),
         "wheels": int(request.get("wheels", 1)),
+        # the simulated accelerometer sits where the crossing's is (its registered accelerometer_x_m)
+        "parameter_overrides": {"track": {"sensor_x_m": float(crossing.accelerometer_x_m)}},
     }
     if profiles_path:
         options["profiles"] = profiles_path

@@ -108,7 +108,8 @@ def test_resimulate_uses_designed_and_latest_measured(tmp_path, database_url):
     settings = make_settings(tmp_path / "data", database_url)
     with TestClient(create_app(settings)) as client:
         runtime = client.app.state.runtime
-        client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
+        # an accelerometer registered 0.45 m from the TP: the re-simulations put their sensor there
+        client.post(f"{API}/crossings", json=crossing_body(accelerometer_x_m=0.45), headers=ADMIN)
         newer = client.post(f"{API}/crossings/{CROSSING_ID}/profiles", headers=ADMIN,
                             content=json.dumps(_profiles("2026-11-20T09:00:00Z", 1.0))).json()["id"]
         older = client.post(f"{API}/crossings/{CROSSING_ID}/profiles", headers=ADMIN,
@@ -123,7 +124,10 @@ def test_resimulate_uses_designed_and_latest_measured(tmp_path, database_url):
         assert [p["geometry"] for p in payloads] == ["designed", "measured"]
         assert payloads[1]["profiles_id"] == newer  # latest measured_at, though uploaded first
         assert "profiles" not in payloads[0]["options"]
+        assert all(p["options"]["parameter_overrides"] == {"track": {"sensor_x_m": 0.45}} for p in payloads)
         runtime.runner.wait_idle(120)
+        with runtime.db.session() as session:
+            assert [session.get(Job, job_id).status for job_id in job_ids] == ["done", "done"]
 
 
 def test_diagnosis_payload_carries_the_latest_assessment_residuals(tmp_path, database_url):
