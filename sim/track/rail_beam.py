@@ -83,6 +83,10 @@ def _assemble(p: dict, cutoff_hz: float) -> TrackModel:
     n_el = int(round((x1 - x0) / le))
     if n_el < 4 or abs(n_el * le - (x1 - x0)) > 1e-9:
         raise ParameterError(f"beam_x_m {p['beam_x_m']} is not a whole number of {le} m elements")
+    if not x0 < float(p["sensor_x_m"]) < x1:
+        # the beam's ends are its modelled extent: a sensor beyond them would be read at the end node
+        raise ParameterError(f"sensor_x_m {p['sensor_x_m']} (the accelerometer's position) lies outside the "
+                             f"modelled rail beam {p['beam_x_m']} m")
     node_x = x0 + le * np.arange(n_el + 1)
     spacing = p["sleeper_spacing_m"]
     ref = p["sleeper_reference_x_m"]

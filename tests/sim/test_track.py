@@ -67,6 +67,15 @@ def test_pad_degradation_softens_the_track_locally():
     assert far == pytest.approx(static_rail_deflection_m(build_rail_beam(p), 1e5, -3.0), rel=0.01)
 
 
+def test_a_sensor_outside_the_modelled_beam_is_refused():
+    from sim.exceptions import ParameterError
+
+    p = get_parameters("Wei2020_VIRM_54E1")["track"]
+    assert build_rail_beam(dict(p, sensor_x_m=2.0)).meta["sensor_x_m"] == 2.0
+    with pytest.raises(ParameterError, match=r"sensor_x_m 40.0 .* outside the modelled rail beam"):
+        build_rail_beam(dict(p, sensor_x_m=40.0))
+
+
 def test_moving_track_frequencies_seed002_table1():
     """Two-mass co-running track of one rail side, rail fixed-free: eigenvalues of M^-1 K. Seed 002
     Table 1 gives the sleeper (244 kg) and ballast (90 MN/m, 64 kNs/m) of the whole sleeper under both
