@@ -25,7 +25,7 @@ WINDOW_S = (-0.005, 0.050)   # seed 002 Fig. 3 shows 70 ms; 50 ms stays clear of
 
 
 FORWARD_MODEL_NAMES = {
-    "mbs": "sim (rail-beam track, sensor at x = 0.30 m, HHT-alpha; service.diagnosis.mbs_model)",
+    "mbs": "sim (rail-beam track, sensor at the recordings' accelerometer_x_m, HHT-alpha; service.diagnosis.mbs_model)",
     "reduced": "service.diagnosis.model (reduced moving-track model)",
 }
 
