@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from pathlib import Path
 
 from service.exceptions import InvalidRequest
@@ -25,11 +26,37 @@ def candidate_mechanisms(profiles_path) -> tuple[str, ...]:
     return tuple(m for m in MECHANISMS if m != "rail_geometry_wear")
 
 
-def _pool(workers: int):
-    # a daemonic worker (the service's process pool) may not start children: then fit in turn
-    if workers <= 1 or multiprocessing.current_process().daemon:
-        return None
-    return ProcessPoolExecutor(workers)
+def _in_dask_worker() -> bool:
+    try:
+        from distributed import get_worker
+    except ImportError:
+        return False
+    try:
+        get_worker()
+    except ValueError:   # not inside a task of a Dask worker
+        return False
+    return True
+
+
+@contextmanager
+def candidate_executor(workers: int):
+    """Where the calibration's starts and the candidates' fits run: tasks of the Dask cluster when the job runs
+    on one (the service at scale), else a process pool of ``workers`` (the CLI, the embedded service's job
+    processes), or in turn (``workers`` <= 1, or a daemonic process, which may not start children)."""
+    if workers <= 1:
+        yield None
+    elif _in_dask_worker():
+        from distributed import worker_client
+
+        # the job's task secedes from the worker's thread while it waits, so on a one-thread worker the
+        # candidates still run; pure=False: two equal fits are two tasks, not one cached result
+        with worker_client() as client:
+            yield client.get_executor(pure=False)
+    elif multiprocessing.current_process().daemon:
+        yield None
+    else:
+        with ProcessPoolExecutor(workers) as pool:
+            yield pool
 
 
 def payload_residuals(payload: dict) -> list[dict]:
@@ -65,16 +92,12 @@ def run_diagnosis(payload: dict) -> dict:
     baseline, under_test = load_periods(payload.get("baseline") or [], payload.get("recordings") or [])
     mechanisms = _mechanisms(payload)
     residuals = payload_residuals(payload)
-    pool = _pool(int(payload.get("workers", 2)))
-    try:
+    with candidate_executor(int(payload.get("workers", 2))) as executor:
         report = diagnose(baseline, under_test, crossing_id or under_test.crossing_id, mechanisms=mechanisms,
-                          executor=pool, plot_path=payload.get("plot_path"), residuals=residuals,
+                          executor=executor, plot_path=payload.get("plot_path"), residuals=residuals,
                           profiles=payload.get("profiles_path") or None,
                           max_evaluations=int(payload.get("max_evaluations", 45)),
                           calibration_evaluations=int(payload.get("calibration_evaluations", 150)))
-    finally:
-        if pool is not None:
-            pool.shutdown()
     report["profiles"] = {"path": payload.get("profiles_path"), "id": payload.get("profiles_id"),
                           "note": "measured profiles given: the period under test runs on their contact tables (wear is background), "
                                   "rail_geometry_wear not a candidate"
