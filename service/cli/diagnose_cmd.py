@@ -19,10 +19,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from concurrent.futures import ProcessPoolExecutor
-
     from service.diagnosis.diagnose import diagnose
-    from service.diagnosis.jobs import candidate_mechanisms
+    from service.diagnosis.jobs import candidate_executor, candidate_mechanisms
     from service.diagnosis.loading import load_period_directories
     from service.diagnosis.residuals import residuals_from_assessment_file
 
@@ -30,13 +28,9 @@ def run(args) -> int:
     # one direction of travel in both periods (the one they share with the most wheels)
     baseline, under_test = load_period_directories(args.baseline, args.recordings)
     mechanisms = candidate_mechanisms(args.profiles)
-    if args.workers > 1:
-        with ProcessPoolExecutor(args.workers) as pool:
-            report = diagnose(baseline, under_test, under_test.crossing_id, mechanisms=mechanisms, executor=pool,
-                              plot_path=args.plot, residuals=residuals, profiles=args.profiles)
-    else:
-        report = diagnose(baseline, under_test, under_test.crossing_id, mechanisms=mechanisms, plot_path=args.plot,
-                          residuals=residuals, profiles=args.profiles)
+    with candidate_executor(args.workers) as executor:
+        report = diagnose(baseline, under_test, under_test.crossing_id, mechanisms=mechanisms, executor=executor,
+                          plot_path=args.plot, residuals=residuals, profiles=args.profiles)
     if args.json:
         json.dump(report, sys.stdout, default=float)
         sys.stdout.write("\n")

@@ -106,8 +106,15 @@ def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, see
         f"{side.traffic.speed_kmh[0]:.0f}-{side.traffic.speed_kmh[1]:.0f} km/h")
     surface = load_profiles(profiles)  # validates (ProfileError names the section and point) before any simulation
     say(f"simulating the designed{' and the worn' if surface is not None else ''} crossing, {mc_wheels} wheels each")
-    designed, worn = simulate_conditions(side.installation, side.traffic, profiles if surface is not None else None,
-                                         mc_wheels, seed)
+    from sim.exceptions import ParameterError   # lazily, as the simulator itself (load_profiles)
+
+    try:
+        designed, worn = simulate_conditions(side.installation, side.traffic, profiles if surface is not None else None,
+                                             mc_wheels, seed)
+    except ParameterError as exc:
+        # what the simulator refuses here comes from the recordings' installation (e.g. an accelerometer
+        # outside the modelled track): name the recordings
+        raise InvalidRequest(f"{Path(results[0].file).parent}: {exc}") from exc
     doc = assess(measured, designed.indicators, None if worn is None else worn.indicators, side.per_day)
     doc["measured"]["impact_x_m_mean"] = ind.get("impact_x_m_mean")
     doc["measured"]["impact_x_m_std"] = ind.get("impact_x_m_std")

@@ -115,3 +115,14 @@ def test_the_simulated_sensor_is_the_recordings_accelerometer_and_one_per_assess
     other.write(tmp_path / "b.mcap")
     with pytest.raises(InvalidRequest, match=r"one accelerometer position per assessment.*\[0.3, 0.55\]"):
         measured_side([result, process_file(tmp_path / "b.mcap")])
+
+
+def test_an_accelerometer_outside_the_modelled_track_is_refused_naming_the_recordings(tmp_path):
+    from service.exceptions import InvalidRequest
+
+    passages = _passages(np.random.default_rng(6), 8, 1, "facing", 60.0, 0.23)
+    folder = tmp_path / "far_sensor"
+    folder.mkdir()
+    make_recording(default_installation(crossing_id="XO-T", accelerometer_x_m=40.0), passages, seed=6).write(folder / "a.mcap")
+    with pytest.raises(InvalidRequest, match=r"far_sensor: sensor_x_m 40.0 .* outside the modelled rail beam"):
+        crossing.assess_recordings([process_file(folder / "a.mcap")], mc_wheels=1)
