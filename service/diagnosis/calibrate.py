@@ -108,7 +108,7 @@ def _powell(evaluator: Evaluator, start, fitted, max_evaluations: int):
 
 def calibrate(baseline: ResponseSet, base=None, max_evaluations: int = 200,
               evaluator: Evaluator | None = None, forward: str = "mbs",
-              executor: Executor | None = None, fit_shape: bool = True) -> Calibration:
+              executor: Executor | None = None) -> Calibration:
     """Bounded fit (Powell in unit coordinates) of the forward model's CALIBRATED parameters to the baseline.
 
     From the best of the model's CALIBRATION_STARTS (crossing shapes), in two blocks: every value but the
@@ -140,13 +140,14 @@ def calibrate_on_the_closer_crossing(baseline: ResponseSet, evaluator: Evaluator
     nose) is far closer to its own measured profiles than to our designed one with calibrated scales (the
     UK 56E1 1:9.25 baseline: 0.04 against 0.09-0.12, docs/diagnosis.md), and one built as we designed it
     and worn since is closer to the designed one. Either way the period under test runs on the measured
-    profiles (diagnosis.md: the wear is then background)."""
+    profiles (diagnosis.md: the wear is then background). On the profiles the calibration is the same one,
+    the shape's scales included: they then stretch the measured tables, and the period under test keeps them."""
     calibration = calibrate(baseline, max_evaluations=max_evaluations, evaluator=evaluator, executor=executor)
     if profiles_json is None:
         return calibration, calibration.parameters, "designed"
     model = FORWARD_MODELS[evaluator.forward]
     on_profiles = calibrate(baseline, base=replace(model.DEFAULT, profiles_json=profiles_json),
-                            max_evaluations=max_evaluations, evaluator=evaluator, executor=executor, fit_shape=False)
+                            max_evaluations=max_evaluations, evaluator=evaluator, executor=executor)
     if on_profiles.misfit < calibration.misfit:
         return on_profiles, on_profiles.parameters, "measured profiles"
     # the measured profiles are the crossing's shape as built: the designed shape's calibrated scales do not
