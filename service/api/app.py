@@ -81,9 +81,10 @@ def _add_error_answers(app: FastAPI) -> None:
         return JSONResponse(body, status_code=422)
 
     from ingest.exceptions import RecordingError
+    from service.comparator.exceptions import AssessmentInputError
     from sim.exceptions import ParameterError, ProfileError
 
-    for exc_type in (RecordingError, ProfileError, ParameterError):
+    for exc_type in (RecordingError, ProfileError, ParameterError, AssessmentInputError):
         app.add_exception_handler(exc_type, _invalid_input)
 
 

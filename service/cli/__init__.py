@@ -32,10 +32,11 @@ class UsageError(ValueError):
 
 def _invalid_input_types() -> tuple[type[BaseException], ...]:
     from ingest.exceptions import RecordingError
+    from service.comparator.exceptions import AssessmentInputError
     from service.exceptions import InvalidRequest
     from sim.exceptions import ParameterError, ProfileError
 
-    return (RecordingError, ProfileError, ParameterError, InvalidRequest, UsageError)
+    return (RecordingError, ProfileError, ParameterError, InvalidRequest, AssessmentInputError, UsageError)
 
 
 def build_parser() -> argparse.ArgumentParser:

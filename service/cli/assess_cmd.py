@@ -1,4 +1,9 @@
-"""``shm assess --recordings DIR [--profiles FILE] [--json]``: condition stage and damage source."""
+"""``shm assess --recordings DIR [--profiles FILE] [--reference DIR] [--json]``: condition stage and damage source.
+
+With ``--reference`` (recordings of the same crossing in a healthy period) the stage is decided against that
+period (history mode); without it against the designed simulation with the model's validated error as margin
+(design mode). docs/comparator.md, "Modes".
+"""
 
 from __future__ import annotations
 
@@ -11,6 +16,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="directory of esahm/1 recordings (*.mcap) of one crossing, or one file")
     parser.add_argument("--profiles", metavar="FILE",
                         help="measured crossing profiles (crossing-profiles/1): also simulate the worn crossing")
+    parser.add_argument("--reference", metavar="DIR",
+                        help="recordings of the same crossing in a healthy reference period (after installation or "
+                             "maintenance): decide against them (history mode)")
     parser.add_argument("--wheels", type=int, default=200,
                         help="Monte Carlo wheels per simulated condition (default 200)")
     parser.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
@@ -23,11 +31,16 @@ def summary_lines(doc: dict) -> list[str]:
     m = doc["measured"]
     band = f", {m['speed_kmh'][0]:.0f}-{m['speed_kmh'][1]:.0f} km/h" if m.get("speed_kmh") else ""
     lines = [
-        f"crossing {doc.get('crossing_id')}: {doc['stage'].replace('_', ' ')} (trend: {doc['trend']})",
+        f"crossing {doc.get('crossing_id')}: {doc['stage'].replace('_', ' ')} (trend: {doc['trend']}; "
+        f"{doc.get('mode', 'design')} mode, {_against(doc)})",
         f"  period {doc.get('period', {}).get('from')} to {doc.get('period', {}).get('to')}; "
         f"{m['n_wheels']} regular unclipped wheels used of {m.get('n_wheels_all')}, {m.get('direction')}{band}",
         "  decided by:",
         *[f"    - {t}" for t in doc.get("decided_by", [])],
+        "  criteria (value / threshold / margin -> clearance):",
+        *[f"    {c['criterion']}: {_num(c.get('value'))} / {_num(c.get('threshold'))} / {_num(c.get('margin'))} -> "
+          f"{_num(c.get('clearance'))}{' (met)' if c.get('met') else ''}"
+          for c in (doc.get("decision") or {}).get("criteria", [])],
     ]
     if doc.get("damage_sources"):
         lines.append("  damage sources:")
@@ -41,6 +54,19 @@ def summary_lines(doc: dict) -> list[str]:
     return [line for line in lines if line]
 
 
+def _num(value) -> str:
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_num(v)}" for k, v in value.items())
+    return "-" if value is None else f"{value:.4g}"
+
+
+def _against(doc: dict) -> str:
+    if doc.get("mode") == "history":
+        period = (doc.get("reference") or {}).get("period") or {}
+        return f"against the reference period {period.get('from')} to {period.get('to')}"
+    return "against the designed simulation, margins = the model's error against seed 000"
+
+
 def run(args: argparse.Namespace) -> int:
     from service.cli import UsageError
     from service.comparator.crossing import assess_crossing, dumps
@@ -48,7 +74,8 @@ def run(args: argparse.Namespace) -> int:
     if args.wheels < 1:
         raise UsageError(f"--wheels must be at least 1, got {args.wheels}")
     progress = (lambda text: print(f"shm assess: {text}", file=sys.stderr, flush=True)) if sys.stderr.isatty() else None
-    doc = assess_crossing(args.recordings, args.profiles, mc_wheels=args.wheels, seed=args.seed, progress=progress)
+    doc = assess_crossing(args.recordings, args.profiles, mc_wheels=args.wheels, seed=args.seed, progress=progress,
+                          reference=args.reference)
     if args.html:
         from service.report.html import report_page
 

@@ -18,12 +18,17 @@ from pathlib import Path
 import numpy as np
 
 from service.comparator.assessment import assess
-from service.comparator.indicators import MeasuredIndicators
-from service.comparator.measured import measured_side, select_traffic
+from service.comparator.exceptions import AssessmentInputError, ReferenceMismatch
+from service.comparator.indicators import MeasuredIndicators, excess_kurtosis
+from service.comparator.margins import design_margins
+from service.comparator.measured import Traffic, measured_side, select_traffic
 from service.comparator.simulated import simulate_condition
-from service.exceptions import InvalidRequest
 
-COMPARATOR_VERSION = "1"  # bump when the scale or the procedure changes
+COMPARATOR_VERSION = "2"  # bump when the scale or the procedure changes (2: design margins, history mode)
+
+
+def _mean(values) -> float | None:
+    return float(np.mean(values)) if len(values) else None
 
 
 def recording_files(recordings) -> list[Path]:
@@ -33,11 +38,11 @@ def recording_files(recordings) -> list[Path]:
         if path.is_dir():
             files = sorted(path.glob("*.mcap"))
             if not files:
-                raise InvalidRequest(f"{path}: no *.mcap recording in this directory")
+                raise AssessmentInputError(f"{path}: no *.mcap recording in this directory")
             return files
         if path.is_file():
             return [path]
-        raise InvalidRequest(f"{path}: no such file or directory")
+        raise AssessmentInputError(f"{path}: no such file or directory")
     return [Path(p) for p in recordings]
 
 
@@ -82,26 +87,83 @@ def simulate_conditions(installation, traffic, profiles, mc_wheels: int, seed: i
         return designed.result(), worn.result()
 
 
-def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, seed: int = 0,
-                      data_version: str | None = None, profiles_name: str | None = None, progress=None,
-                      crossing_id: str | None = None) -> dict:
-    """The report document from ingested recordings (``ingest`` RecordingResults).
-
-    ``progress(text)``, when given, is told what starts (the CLI shows it on a terminal).
-    """
-    started = time.perf_counter()
-    say = progress or (lambda _text: None)
-    wheels = [w for r in results for w in r.wheels]
-    traffic = select_traffic(wheels) if wheels else None
-    side = measured_side(results, traffic)
-    if crossing_id is not None and side.crossing_id != crossing_id:
-        raise InvalidRequest(f"recordings are of crossing {side.crossing_id!r}, not {crossing_id!r}")
+def _indicators(side) -> MeasuredIndicators:
     ind = side.indicators
-    measured = MeasuredIndicators(
+    return MeasuredIndicators(
         n_wheels=ind["n_wheels"], impact_g_mean=ind["impact_g_mean"], impact_g_std=ind["impact_g_std"],
         fatigue_area_m=None if ind["fatigue_area_m"] is None else tuple(ind["fatigue_area_m"]),
         n_wheels_all=ind["n_wheels_all"], irregular_contact_ratio=ind["irregular_contact_ratio"],
-        speed_kmh=side.traffic.speed_kmh, direction=side.traffic.direction)
+        speed_kmh=side.traffic.speed_kmh, direction=side.traffic.direction,
+        impact_g_kurtosis=excess_kurtosis(side.impact_g), impact_x_m_kurtosis=excess_kurtosis(side.impact_x_m))
+
+
+def _label(results: list, label: str | None) -> str:
+    return label if label is not None else str(Path(results[0].file).parent)
+
+
+def comparable_traffic(results: list, reference_results: list, *, label: str, reference_label: str) -> Traffic:
+    """The traffic both periods are compared under: the recordings' direction and the speed range the two
+    periods share (each period's central 90 %, intersected), so that like is compared with like.
+
+    Refuses (``ReferenceMismatch``, naming both inputs) a reference of another crossing, another traffic
+    direction or another accelerometer position, or one that shares no speed range with the recordings.
+    """
+    wheels = [w for r in results for w in r.wheels]
+    ref_wheels = [w for r in reference_results for w in r.wheels]
+    current, ref = select_traffic(wheels), select_traffic(ref_wheels)
+    pair = f"recordings {label} and reference {reference_label}"
+    ids = {r.installation.crossing_id for r in results}, {r.installation.crossing_id for r in reference_results}
+    if ids[0] != ids[1]:
+        raise ReferenceMismatch(f"{pair}: the reference must be of the same crossing, found crossing_id "
+                                f"{sorted(ids[0])} and {sorted(ids[1])}")
+    if current.direction != ref.direction:
+        raise ReferenceMismatch(f"{pair}: the reference must be run through in the same direction, found "
+                                f"{current.direction} and {ref.direction}")
+    positions = ({float(r.installation.accelerometer_x_m) for r in results},
+                 {float(r.installation.accelerometer_x_m) for r in reference_results})
+    if positions[0] != positions[1]:
+        raise ReferenceMismatch(f"{pair}: the reference must have the accelerometer at the same position, found "
+                                f"accelerometer_x_m {sorted(positions[0])} and {sorted(positions[1])} m")
+    lo, hi = max(current.speed_kmh[0], ref.speed_kmh[0]), min(current.speed_kmh[1], ref.speed_kmh[1])
+    if lo > hi:
+        raise ReferenceMismatch(f"{pair}: no common speed range ({current.speed_kmh[0]:.0f}-{current.speed_kmh[1]:.0f} "
+                                f"against {ref.speed_kmh[0]:.0f}-{ref.speed_kmh[1]:.0f} km/h)")
+    kept = [float(w.speed_kmh) for w in wheels
+            if w.impact_g is not None and w.direction == current.direction and lo <= w.speed_kmh <= hi]
+    return Traffic(direction=current.direction, speed_kmh=(lo, hi), speed_kmh_median=float(np.median(kept)),
+                   speeds_kmh=tuple(kept))
+
+
+def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, seed: int = 0,
+                      data_version: str | None = None, profiles_name: str | None = None, progress=None,
+                      crossing_id: str | None = None, reference_results: list | None = None,
+                      label: str | None = None, reference_label: str | None = None,
+                      reference_version: str | None = None) -> dict:
+    """The report document from ingested recordings (``ingest`` RecordingResults).
+
+    ``reference_results``: recordings of a reference period of the same crossing (history mode); both periods
+    are then taken under the same traffic (:func:`comparable_traffic`). ``label`` / ``reference_label`` name
+    the two inputs in messages (default: the recordings' folder). ``progress(text)``, when given, is told
+    what starts (the CLI shows it on a terminal).
+    """
+    started = time.perf_counter()
+    say = progress or (lambda _text: None)
+    if not results:
+        raise AssessmentInputError("recordings: no recording given")
+    where = _label(results, label)
+    wheels = [w for r in results for w in r.wheels]
+    reference_side = None
+    if reference_results:
+        ref_where = _label(reference_results, reference_label)
+        traffic = comparable_traffic(results, reference_results, label=where, reference_label=ref_where)
+        reference_side = measured_side(reference_results, traffic, label=f"reference {ref_where}")
+    else:
+        traffic = select_traffic(wheels) if wheels else None
+    side = measured_side(results, traffic, label=label)
+    if crossing_id is not None and side.crossing_id != crossing_id:
+        raise AssessmentInputError(f"recordings are of crossing {side.crossing_id!r}, not {crossing_id!r}")
+    ind = side.indicators
+    measured = _indicators(side)
     say(f"measured: {side.indicators['n_wheels']} wheels, {side.traffic.direction}, "
         f"{side.traffic.speed_kmh[0]:.0f}-{side.traffic.speed_kmh[1]:.0f} km/h")
     surface = load_profiles(profiles)  # validates (ProfileError names the section and point) before any simulation
@@ -114,8 +176,18 @@ def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, see
     except ParameterError as exc:
         # what the simulator refuses here comes from the recordings' installation (e.g. an accelerometer
         # outside the modelled track): name the recordings
-        raise InvalidRequest(f"{Path(results[0].file).parent}: {exc}") from exc
-    doc = assess(measured, designed.indicators, None if worn is None else worn.indicators, side.per_day)
+        raise AssessmentInputError(f"{where}: {exc}") from exc
+    reference = None if reference_side is None else _indicators(reference_side)
+    margins = None if reference is not None else design_margins(side.traffic.direction)
+    doc = assess(measured, designed.indicators, None if worn is None else worn.indicators, side.per_day,
+                 margins=margins, reference=reference)
+    if reference_side is not None:
+        doc["reference"].update({"period": reference_side.period, "counts": reference_side.counts,
+                                 "data": reference_version,
+                                 "impact_x_m_mean": reference_side.indicators.get("impact_x_m_mean"),
+                                 "impact_x_m_std": reference_side.indicators.get("impact_x_m_std"),
+                                 "speed_kmh_mean": _mean(reference_side.speeds_kmh)})
+        doc["measured"]["speed_kmh_mean"] = _mean(side.speeds_kmh)
     doc["measured"]["impact_x_m_mean"] = ind.get("impact_x_m_mean")
     doc["measured"]["impact_x_m_std"] = ind.get("impact_x_m_std")
     aligned = dict(side.aligned or {})
@@ -160,22 +232,40 @@ def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, see
     return _jsonable(doc)
 
 
-def assess_crossing(recordings, profiles=None, *, mc_wheels: int = 200, seed: int = 0, progress=None,
-                    crossing_id: str | None = None) -> dict:
-    """The report document of the recordings in a directory (or a list of files) and optional profiles (path)."""
-    files = recording_files(recordings)
+def _ingest(files: list[Path], progress, what: str = "") -> list:
     from ingest.pipeline import process_file
 
     results = []
     for i, f in enumerate(files, start=1):
         if progress:
-            progress(f"ingesting {f.name} ({i}/{len(files)})")
+            progress(f"ingesting {what}{f.name} ({i}/{len(files)})")
         results.append(process_file(f, keep_aligned=True))
+    return results
+
+
+def assess_crossing(recordings, profiles=None, *, mc_wheels: int = 200, seed: int = 0, progress=None,
+                    crossing_id: str | None = None, reference=None, label: str | None = None,
+                    reference_label: str | None = None) -> dict:
+    """The report document of the recordings in a directory (or a list of files) and optional profiles (path).
+
+    ``reference``: a directory or list of recordings of a reference period of the same crossing (history
+    mode); ``label`` / ``reference_label`` name the two in messages (default: the directory given).
+    """
+    files = recording_files(recordings)
+    if label is None and isinstance(recordings, (str, Path)):
+        label = str(recordings)
+    reference_files = None if reference is None else recording_files(reference)
+    if reference_label is None and isinstance(reference, (str, Path)):
+        reference_label = str(reference)
+    results = _ingest(files, progress)
+    reference_results = None if reference_files is None else _ingest(reference_files, progress, "reference ")
     name = None
     if isinstance(profiles, (str, Path)):
         name = Path(profiles).name
     return assess_recordings(results, profiles, mc_wheels=mc_wheels, seed=seed, data_version=_digest(files),
-                             profiles_name=name, progress=progress, crossing_id=crossing_id)
+                             profiles_name=name, progress=progress, crossing_id=crossing_id,
+                             reference_results=reference_results, label=label, reference_label=reference_label,
+                             reference_version=None if reference_files is None else _digest(reference_files))
 
 
 def _jsonable(value):

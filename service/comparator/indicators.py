@@ -31,6 +31,16 @@ def fatigue_area(impact_x_m) -> tuple[float, float] | None:
     return (mu - FATIGUE_AREA_SIGMAS * sigma, mu + FATIGUE_AREA_SIGMAS * sigma)
 
 
+def excess_kurtosis(values) -> float | None:
+    """Sample excess kurtosis (dimensionless, 0 for a normal sample); None for fewer than 4 finite values."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size < 4 or np.std(v) == 0:
+        return None
+    d = v - v.mean()
+    return float(np.mean(d ** 4) / np.mean(d ** 2) ** 2 - 3.0)
+
+
 def _range_size_m(range_m: tuple[float, float] | None) -> float | None:
     """Width of an x range (m), None when there is no range."""
     return None if range_m is None else range_m[1] - range_m[0]
@@ -51,6 +61,10 @@ class MeasuredIndicators:
     irregular_contact_ratio: float | None = None
     speed_kmh: tuple[float, float] | None = None
     direction: str | None = None
+    # excess kurtosis of the impacts and of the impact locations (dimensionless, 0 for a normal sample): the
+    # standard error of a standard deviation grows with it (a few far impacts make the fatigue area uncertain)
+    impact_g_kurtosis: float | None = None
+    impact_x_m_kurtosis: float | None = None
 
     @property
     def fatigue_area_size_m(self) -> float | None:
@@ -67,6 +81,8 @@ class MeasuredIndicators:
             irregular_contact_ratio=None if d.get("irregular_contact_ratio") is None else float(d["irregular_contact_ratio"]),
             speed_kmh=_pair(d.get("speed_kmh")),
             direction=d.get("direction"),
+            impact_g_kurtosis=None if d.get("impact_g_kurtosis") is None else float(d["impact_g_kurtosis"]),
+            impact_x_m_kurtosis=None if d.get("impact_x_m_kurtosis") is None else float(d["impact_x_m_kurtosis"]),
         )
 
     def to_dict(self) -> dict:

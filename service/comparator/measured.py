@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from service.exceptions import InvalidRequest
+from service.comparator.exceptions import AssessmentInputError
 
 # Central share of the measured speeds kept for the comparison (the rest are
 # trains far from the simulated speed: seed 000 kept "around 140 km/h").
@@ -46,12 +46,13 @@ class MeasuredSide:
     period: dict
     counts: dict
     other_directions: dict = field(default_factory=dict)
+    speeds_kmh: list[float] = field(default_factory=list)  # of the wheels used
 
 
 def select_traffic(wheels) -> Traffic:
     with_impact = [w for w in wheels if w.impact_g is not None]
     if not with_impact:
-        raise InvalidRequest("recordings: no wheel with an impact in the crossing zone")
+        raise AssessmentInputError("recordings: no wheel with an impact in the crossing zone")
     counts: dict[str, int] = {}
     for w in with_impact:
         counts[w.direction] = counts.get(w.direction, 0) + 1
@@ -69,30 +70,33 @@ def _iso(ns: int) -> str:
     return iso_utc(ns)
 
 
-def measured_side(results: list, traffic: Traffic | None = None) -> MeasuredSide:
-    """Indicators of the recordings ``results`` (``ingest`` RecordingResults) under ``traffic``."""
+def measured_side(results: list, traffic: Traffic | None = None, *, label: str | None = None) -> MeasuredSide:
+    """Indicators of the recordings ``results`` (``ingest`` RecordingResults) under ``traffic``.
+
+    ``label`` names the recordings in messages (default: their folder, or the file when there is one).
+    """
     from ingest.aligned import AlignedHistories
     from ingest.indicators import compute_indicators, indicators_per_day
 
     if not results:
-        raise InvalidRequest("recordings: no recording given")
+        raise AssessmentInputError("recordings: no recording given")
     ids = {r.installation.crossing_id for r in results}
     if len(ids) != 1:
-        where = str(Path(results[0].file).parent)
-        raise InvalidRequest(f"{where}: one crossing per assessment, found crossing_id {sorted(ids)}")
+        where = label or str(Path(results[0].file).parent)
+        raise AssessmentInputError(f"{where}: one crossing per assessment, found crossing_id {sorted(ids)}")
     positions = {float(r.installation.accelerometer_x_m) for r in results}
     if len(positions) != 1:
         # the simulated side puts its sensor where the recordings' accelerometer is (simulated._options)
-        where = str(Path(results[0].file).parent)
-        raise InvalidRequest(f"{where}: one accelerometer position per assessment, found accelerometer_x_m "
+        where = label or str(Path(results[0].file).parent)
+        raise AssessmentInputError(f"{where}: one accelerometer position per assessment, found accelerometer_x_m "
                              f"{sorted(positions)} m")
     wheels = [w for r in results for w in r.wheels]
     traffic = traffic or select_traffic(wheels)
     filters = {"speed_kmh": traffic.speed_kmh, "direction": traffic.direction}
     indicators = compute_indicators(wheels, **filters)
     if indicators["n_wheels"] < MIN_WHEELS:
-        where = str(Path(results[0].file).parent) if len(results) > 1 else str(results[0].file)
-        raise InvalidRequest(f"{where}: {indicators['n_wheels']} regular unclipped wheels in the {traffic.direction} "
+        where = label or (str(Path(results[0].file).parent) if len(results) > 1 else str(results[0].file))
+        raise AssessmentInputError(f"{where}: {indicators['n_wheels']} regular unclipped wheels in the {traffic.direction} "
                              f"direction at {traffic.speed_kmh[0]:.0f}-{traffic.speed_kmh[1]:.0f} km/h; at least {MIN_WHEELS} are needed")
     def used(w) -> bool:
         return (w.regular_unclipped and w.direction == traffic.direction
@@ -141,6 +145,7 @@ def measured_side(results: list, traffic: Traffic | None = None) -> MeasuredSide
                 "n_wheels_in_traffic": indicators["n_wheels_all"], "n_wheels_used": indicators["n_wheels"],
                 "other_directions_n_wheels": others},
         other_directions=others,
+        speeds_kmh=[float(w.speed_kmh) for w in selected],
     )
 
 

@@ -85,6 +85,7 @@ class StageDecision:
     stage: str
     relative_increase: float
     deciding: list[dict]
+    mode: str = "design"  # "design" (against the designed simulation) or "history" (against a reference period)
 
 
 def stage_index(stage: str) -> int:

@@ -60,12 +60,18 @@ def _wear_evidence(measured: MeasuredIndicators, designed: SimulatedIndicators, 
     return evidence
 
 
-def residuals(measured: MeasuredIndicators, model: SimulatedIndicators, model_name: str) -> list[dict]:
-    """Indicators the given model (the one with everything known in it) still gets wrong."""
+def residuals(measured: MeasuredIndicators, model: SimulatedIndicators, model_name: str, *,
+              impact_margin_g: float = 0.0, location_margin_m: float = 0.0) -> list[dict]:
+    """Indicators the given model (the one with everything known in it) still gets wrong.
+
+    ``impact_margin_g`` (g) and ``location_margin_m`` (m): what the model may miss by without it meaning
+    anything (the model's validated error in design mode, the sampling uncertainty in history mode); a
+    residual must lie beyond them. The reported band and area are the measured ones, without the margins.
+    """
     out: list[dict] = []
     mu, sigma = measured.impact_g_mean, measured.impact_g_std
     lo_g, hi_g = mu - scale.REPRODUCED_BAND_SIGMAS * sigma, mu + scale.REPRODUCED_BAND_SIGMAS * sigma
-    if not lo_g <= model.impact_g <= hi_g:
+    if not lo_g - impact_margin_g <= model.impact_g <= hi_g + impact_margin_g:
         kind = "impact_g_excess" if mu > model.impact_g else "impact_g_deficit"
         out.append({
             "indicator": "impact_g_mean", "kind": kind, "model": model_name,
@@ -76,7 +82,7 @@ def residuals(measured: MeasuredIndicators, model: SimulatedIndicators, model_na
     if measured.fatigue_area_m is not None:
         lo, hi = measured.fatigue_area_m
         x = model.impact_x_m
-        if not lo <= x <= hi:
+        if not lo - location_margin_m <= x <= hi + location_margin_m:
             shift = x - hi if x > hi else x - lo
             out.append({
                 "indicator": "impact_x_m", "kind": "impact_x_m", "model": model_name,
@@ -91,8 +97,15 @@ def residuals(measured: MeasuredIndicators, model: SimulatedIndicators, model_na
 
 
 def damage_sources(stage: str, measured: MeasuredIndicators, designed: SimulatedIndicators,
-                   worn: SimulatedIndicators | None) -> tuple[list[dict], list[dict]]:
-    """(ranked damage sources, residuals). Empty lists for an as-designed crossing."""
+                   worn: SimulatedIndicators | None, *, names: tuple[str, str] = ("designed", "worn"),
+                   impact_margin_g: float = 0.0, location_margin_m: float = 0.0) -> tuple[list[dict], list[dict]]:
+    """(ranked damage sources, residuals). Empty lists for an as-designed crossing.
+
+    ``designed`` is what the crossing should do without damage (the designed simulation, or in history mode
+    the reference period), ``worn`` the model with the measured profiles (in history mode calibrated on the
+    reference); ``names`` name them in the residuals. The margins are those of :func:`residuals`.
+    """
+    margins = {"impact_margin_g": impact_margin_g, "location_margin_m": location_margin_m}
     if stage == "as_designed":
         return [], []
     sources: list[dict] = []
@@ -106,7 +119,7 @@ def damage_sources(stage: str, measured: MeasuredIndicators, designed: Simulated
                 "measured_impact_g_mean": measured.impact_g_mean, "designed_impact_g": designed.impact_g,
             },
         })
-        found = residuals(measured, designed, "designed")
+        found = residuals(measured, designed, names[0], **margins)
     else:
         evidence = _wear_evidence(measured, designed, worn)
         explained = evidence["explained_fraction_of_increase"]
@@ -114,7 +127,7 @@ def damage_sources(stage: str, measured: MeasuredIndicators, designed: Simulated
             sources.append({"id": "rail_geometry_wear", "status": "verified", "evidence": evidence})
         elif explained is not None and explained > 0:
             sources.append({"id": "rail_geometry_wear", "status": "partial", "evidence": evidence})
-        found = residuals(measured, worn, "worn")
+        found = residuals(measured, worn, names[1], **margins)
     # Suspects of the residuals, in the order of the residuals, each once, with all its evidence.
     suspects: dict[str, dict] = {}
     for r in found:

@@ -92,7 +92,7 @@ def diagnosis_payload(*, session: Session, storage: Storage, crossing: Crossing,
     The residuals of the crossing's newest done assessment feed the diagnosis (issue 7: "the comparator's
     unexplained residuals feed it") as mismatch indicators and a tie-only prior on the candidates.
     """
-    from service.comparator.jobs import latest_residuals
+    from service.jobs.assessment import latest_residuals
     from service.core.crossings import get_profile
 
     baseline = request.get("baseline")

@@ -76,7 +76,7 @@ def crossing_report(runtime, crossing_id: str) -> dict[str, Any]:
 
 def assessment_report(runtime, crossing_id: str) -> dict[str, Any]:
     """The report document of a crossing (stored or computed now). NotFound without crossing or recordings."""
-    from service.comparator.jobs import run_assessment
+    from service.jobs.assessment import run_assessment
     from service.core.crossings import get_crossing
     from service.core.jobs import create_job
     from service.core.schedules import assessment_payload

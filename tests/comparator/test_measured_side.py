@@ -67,7 +67,7 @@ def test_report_document_with_stand_in_simulations(recording, monkeypatch):
     _, result, path = recording
 
     def fake(installation, traffic, profiles=None, wheels=200, seed=0):
-        g, x = (140.0, 0.26) if profiles is not None else (70.0, 0.222)
+        g, x = (140.0, 0.26) if profiles is not None else (50.0, 0.222)
         rng = np.random.default_rng(seed)
         ind = SimulatedIndicators.from_samples(rng.normal(g, 3, wheels), rng.normal(x, 0.003, wheels),
                                                transition_region_m=(x - 0.03, x - 0.005))
@@ -89,7 +89,7 @@ def test_report_document_with_stand_in_simulations(recording, monkeypatch):
 
 
 def test_too_few_wheels_names_the_file(recording):
-    from service.exceptions import InvalidRequest
+    from service.comparator.exceptions import AssessmentInputError as InvalidRequest
     from service.comparator.measured import Traffic
 
     _, result, path = recording
@@ -101,7 +101,7 @@ def test_the_simulated_sensor_is_the_recordings_accelerometer_and_one_per_assess
     from dataclasses import replace
 
     from service.comparator.measured import Traffic
-    from service.exceptions import InvalidRequest
+    from service.comparator.exceptions import AssessmentInputError as InvalidRequest
     from sim.simulation import build_case
 
     _, result, _ = recording
@@ -118,7 +118,7 @@ def test_the_simulated_sensor_is_the_recordings_accelerometer_and_one_per_assess
 
 
 def test_an_accelerometer_outside_the_modelled_track_is_refused_naming_the_recordings(tmp_path):
-    from service.exceptions import InvalidRequest
+    from service.comparator.exceptions import AssessmentInputError as InvalidRequest
 
     passages = _passages(np.random.default_rng(6), 8, 1, "facing", 60.0, 0.23)
     folder = tmp_path / "far_sensor"

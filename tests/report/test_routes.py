@@ -83,7 +83,7 @@ def test_stored_diagnosis_job_is_in_the_report_and_the_page(client, diagnosis_re
         job_id = job.id
         session.commit()
     body = client.get("/api/v1/crossings/XO-TEST-1/report", headers=_auth()).json()
-    from service.comparator.jobs import latest_residuals
+    from service.jobs.assessment import latest_residuals
 
     with runtime.db.session() as session:   # what a diagnosis payload can carry from the stored assessment
         assert body["residuals"] and latest_residuals(session=session, crossing_id="XO-TEST-1") == body["residuals"]
