@@ -160,6 +160,16 @@ class Period(BaseModel):
     to: str = Field(description="ISO 8601 date (inclusive day) or UTC time (exclusive)")
 
 
+class ReferencePeriodOut(BaseModel):
+    """A crossing's reference period; ``to`` is exclusive (a date given as ``to`` counts its whole day)."""
+
+    model_config = ConfigDict(populate_by_name=True)
+    crossing_id: str
+    from_: str = Field(alias="from", description="UTC time, inclusive")
+    to: str = Field(description="UTC time, exclusive")
+    set_at: str
+
+
 class DiagnosisRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
     baseline: Period

@@ -23,7 +23,7 @@ from sqlalchemy.orm import Session
 
 from service.core.crossings import crossing_payload, get_crossing, latest_profile
 from service.core.jobs import create_job, recording_paths, simulation_payload
-from service.core.periods import period_ns
+from service.core.periods import ns_to_iso, period_ns
 from service.core.recordings import recordings_in_period
 from service.db.models import Crossing, Job, Passage, Recording, Schedule, utcnow
 from service.exceptions import InvalidRequest, NotFound
@@ -137,15 +137,29 @@ def diagnosis_payload(*, session: Session, storage: Storage, crossing: Crossing,
 
 
 def assessment_payload(*, session: Session, storage: Storage, crossing: Crossing) -> dict[str, Any]:
-    """Every ingested recording of the crossing and its latest profiles, for ``run_assessment``."""
+    """The crossing's recordings and its latest profiles, for ``run_assessment``.
+
+    With a reference period set (``/crossings/{id}/reference``) the payload carries the reference period's
+    recordings (``reference``, history mode) and the recordings assessed are those from the reference
+    period's end on (the crossing since then); without one, every ingested recording (design mode).
+    """
+    from service.core.references import find_reference
+
     profile = latest_profile(session=session, crossing_id=crossing.id)
-    return {
+    reference = find_reference(session=session, crossing_id=crossing.id)
+    payload: dict[str, Any] = {
         "crossing": crossing_payload(crossing),
         "recordings": recording_paths(storage=storage, recordings=recordings_in_period(
-            session=session, crossing_id=crossing.id, start_ns=None, end_ns=None)),
+            session=session, crossing_id=crossing.id, start_ns=None if reference is None else reference.end_ns,
+            end_ns=None)),
         "profiles_path": str(storage.resolve(profile.path)) if profile else None,
         "profiles_id": profile.id if profile else None,
     }
+    if reference is not None:
+        payload["reference"] = recording_paths(storage=storage, recordings=recordings_in_period(
+            session=session, crossing_id=crossing.id, start_ns=reference.start_ns, end_ns=reference.end_ns))
+        payload["reference_period"] = {"from": ns_to_iso(reference.start_ns), "to": ns_to_iso(reference.end_ns)}
+    return payload
 
 
 def task_jobs(*, session: Session, storage: Storage, schedule: Schedule) -> list[Job]:

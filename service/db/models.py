@@ -89,6 +89,20 @@ class Crossing(Base):
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
 
 
+class ReferencePeriod(Base):
+    """A crossing's reference period: a healthy period after installation or maintenance (history mode).
+
+    ``start_ns`` inclusive, ``end_ns`` exclusive, ns since the Unix epoch (UTC), as the passages' times.
+    """
+
+    __tablename__ = "reference_periods"
+
+    crossing_id: Mapped[str] = mapped_column(ForeignKey("crossings.id", ondelete="CASCADE"), primary_key=True)
+    start_ns: Mapped[int] = mapped_column(BigInteger)
+    end_ns: Mapped[int] = mapped_column(BigInteger)
+    set_at: Mapped[datetime] = mapped_column(default=utcnow)
+
+
 class Profile(Base):
     """A crossing-profiles/1 document, stored as a file under its sha256."""
 

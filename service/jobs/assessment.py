@@ -1,29 +1,48 @@
-"""The ``assessment`` job kind (service.jobs.registry): a plain function on files, no database."""
+"""The ``assessment`` job kind (service.jobs.registry): the comparator on files, no database in ``run_assessment``.
+
+The comparator (``service.comparator``) knows nothing of the service; this adapter turns a job payload into
+its call and names the inputs by what they are to the service (the crossing's recordings, its reference
+period), never by their paths on the server.
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
+from service.comparator.crossing import assess_crossing
+from service.exceptions import InvalidRequest
+
 DEFAULT_MC_WHEELS = 200
 
 
 def run_assessment(payload: dict[str, Any]) -> dict[str, Any]:
-    """The report document for ``{"recordings": [paths], "profiles_path": path|None, "profiles_id", "wheels", "seed"}``.
+    """The report document for ``{"crossing": {"id"}, "recordings": [paths], "profiles_path": path|None,
+    "profiles_id", "wheels", "seed", "reference": [paths], "reference_period": {"from", "to"}}``.
 
-    Deterministic for the same payload (the Monte Carlo seed is in it), so a
-    retried job stores the same result.
+    With ``reference_period`` the assessment is in history mode against the ``reference`` recordings.
+    Deterministic for the same payload (the Monte Carlo seed is in it), so a retried job stores the same result.
     """
-    from service.comparator.crossing import assess_crossing
-    from service.exceptions import InvalidRequest
-
     recordings = payload.get("recordings") or []
+    period = payload.get("reference_period")
     if not recordings:
-        raise InvalidRequest("assessment: the crossing has no ingested recording")
+        after = " after the reference period" if period else ""
+        raise InvalidRequest(f"assessment: the crossing has no ingested recording{after}")
+    reference = None
+    reference_label = None
+    if period:
+        reference = payload.get("reference") or []
+        reference_label = f"the reference period {period.get('from')} to {period.get('to')}"
+        if not reference:
+            raise InvalidRequest(f"assessment: {reference_label} holds no ingested recording of the crossing; "
+                                 f"set another period (PUT /crossings/{{id}}/reference) or remove it")
     crossing_id = (payload.get("crossing") or {}).get("id")
     doc = assess_crossing(recordings, payload.get("profiles_path"), mc_wheels=int(payload.get("wheels", DEFAULT_MC_WHEELS)),
-                          seed=int(payload.get("seed", 0)), crossing_id=crossing_id)
+                          seed=int(payload.get("seed", 0)), crossing_id=crossing_id, reference=reference,
+                          label="the crossing's recordings", reference_label=reference_label)
     if payload.get("profiles_id"):
         doc["versions"]["profiles"] = payload["profiles_id"]
+    if period:
+        doc["reference"]["period_set"] = dict(period)
     return doc
 
 

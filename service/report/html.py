@@ -111,6 +111,14 @@ def report_page(doc: dict) -> str:
            f'{_num(doc["measured"].get("n_wheels"), 0)} regular unclipped wheels used of '
            f'{_num(doc["measured"].get("n_wheels_all"), 0)}; direction {escape(str(doc["measured"].get("direction")))}; '
            f'speed band {_num(doc["measured"].get("speed_kmh"), 0, "km/h")}</p>']
+    if doc.get("mode") == "history":
+        ref_period = (doc.get("reference") or {}).get("period") or {}
+        mode_text = (f"history mode: decided against the reference period {ref_period.get('from', '?')} to "
+                     f"{ref_period.get('to', '?')}; margins are the sampling uncertainty of both periods")
+    else:
+        mode_text = ("design mode: decided against the designed simulation; margins are the model's error "
+                     "against seed 000")
+    out.append(f'<p class="meta">{escape(mode_text)}</p>')
     out.append('<h2>Why this stage</h2><ul class="keep">' + "".join(f"<li>{escape(t)}</li>" for t in doc.get("decided_by", [])) + "</ul>")
     crit = "".join(f'<tr><td>{escape(c["criterion"])}</td><td>{escape(c["text"])}</td><td>{"yes" if c["met"] else "no"}</td>'
                    f'<td>{escape(c["implies"])}</td></tr>' for c in doc.get("criteria", []))

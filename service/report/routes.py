@@ -35,7 +35,9 @@ def _latest_report(session, crossing_id: str, payload: dict) -> dict | None:
 
     for job in latest_done_jobs(session=session, crossing_id=crossing_id, kind="assessment", limit=5):
         same = (sorted(job.payload.get("recordings") or []) == sorted(payload["recordings"])
-                and job.payload.get("profiles_id") == payload.get("profiles_id"))
+                and job.payload.get("profiles_id") == payload.get("profiles_id")
+                and sorted(job.payload.get("reference") or []) == sorted(payload.get("reference") or [])
+                and job.payload.get("reference_period") == payload.get("reference_period"))
         if same and job.result:
             return dict(job.result, job_id=job.id, assessed_at=_iso(job.finished_at))
     return None
@@ -88,7 +90,8 @@ def assessment_report(runtime, crossing_id: str) -> dict[str, Any]:
     if stored is not None:
         return stored
     if not payload["recordings"]:
-        raise NotFound(f"crossing {crossing_id!r} has no ingested recording to assess yet")
+        after = " after its reference period" if payload.get("reference_period") else ""
+        raise NotFound(f"crossing {crossing_id!r} has no ingested recording{after} to assess yet")
     started = datetime.now(timezone.utc)
     result = run_assessment(payload)
     with runtime.db.session() as session:

@@ -6,10 +6,19 @@ from fastapi import APIRouter, HTTPException, Query, Request, Response, status
 from starlette.concurrency import run_in_threadpool
 
 from service.api.deps import CrossingId, EngineerDep, ReadSessionDep, RuntimeDep, SessionDep, ViewerDep
-from service.core import crossings, indicators
+from service.core import crossings, indicators, references
 from service.core.jobs import create_job, simulation_payload
 from service.core.schedules import diagnosis_payload
-from service.schemas import CreatedId, CrossingCreate, CrossingOut, DiagnosisRequest, JobCreated, SimulationRequest
+from service.schemas import (
+    CreatedId,
+    CrossingCreate,
+    CrossingOut,
+    DiagnosisRequest,
+    JobCreated,
+    Period,
+    ReferencePeriodOut,
+    SimulationRequest,
+)
 
 router = APIRouter(tags=["crossings"])
 
@@ -35,6 +44,29 @@ def list_crossings(session: ReadSessionDep, _: ViewerDep) -> list[CrossingOut]:
 def get_crossing(crossing_id: CrossingId, session: ReadSessionDep, _: ViewerDep) -> CrossingOut:
     crossing = crossings.get_crossing(session=session, crossing_id=crossing_id)
     return crossings.crossing_out(session=session, crossing=crossing)
+
+
+@router.put("/crossings/{crossing_id}/reference", response_model=ReferencePeriodOut, response_model_by_alias=True,
+            summary="set the crossing's reference period (a healthy period after installation or maintenance)")
+def put_reference(crossing_id: CrossingId, body: Period, session: SessionDep, _: EngineerDep) -> ReferencePeriodOut:
+    reference = references.set_reference(session=session, crossing_id=crossing_id, period=body)
+    out = references.reference_out(reference)
+    session.commit()
+    return out
+
+
+@router.get("/crossings/{crossing_id}/reference", response_model=ReferencePeriodOut, response_model_by_alias=True,
+            responses={404: {"description": "no such crossing, or no reference period set"}})
+def get_reference(crossing_id: CrossingId, session: ReadSessionDep, _: ViewerDep) -> ReferencePeriodOut:
+    return references.reference_out(references.get_reference(session=session, crossing_id=crossing_id))
+
+
+@router.delete("/crossings/{crossing_id}/reference", status_code=status.HTTP_204_NO_CONTENT,
+               responses={404: {"description": "no such crossing, or no reference period set"}})
+def delete_reference(crossing_id: CrossingId, session: SessionDep, _: EngineerDep) -> Response:
+    references.delete_reference(session=session, crossing_id=crossing_id)
+    session.commit()
+    return Response(status_code=status.HTTP_204_NO_CONTENT)
 
 
 @router.post("/crossings/{crossing_id}/profiles", status_code=status.HTTP_201_CREATED, response_model=CreatedId,
