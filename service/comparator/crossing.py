@@ -13,6 +13,7 @@ import hashlib
 import json
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -21,8 +22,8 @@ from service.comparator.assessment import assess
 from service.comparator.exceptions import AssessmentInputError, ReferenceMismatch
 from service.comparator.indicators import MeasuredIndicators, excess_kurtosis
 from service.comparator.margins import design_margins
-from service.comparator.measured import Traffic, measured_side, select_traffic
-from service.comparator.simulated import simulate_condition
+from service.comparator.measured import MIN_WHEELS, Traffic, measured_side, select_traffic
+from service.comparator.simulated import designed_speed_trend, simulate_condition
 
 COMPARATOR_VERSION = "2"  # bump when the scale or the procedure changes (2: design margins, history mode)
 
@@ -101,12 +102,20 @@ def _label(results: list, label: str | None) -> str:
     return label if label is not None else str(Path(results[0].file).parent)
 
 
-def comparable_traffic(results: list, reference_results: list, *, label: str, reference_label: str) -> Traffic:
-    """The traffic both periods are compared under: the recordings' direction and the speed range the two
-    periods share (each period's central 90 %, intersected), so that like is compared with like.
+def _usable(wheels, direction: str, band: tuple[float, float]) -> int:
+    """Regular unclipped wheels of ``direction`` in the speed band (km/h): those the indicators use."""
+    return sum(1 for w in wheels if w.regular_unclipped and w.direction == direction and band[0] <= w.speed_kmh <= band[1])
 
-    Refuses (``ReferenceMismatch``, naming both inputs) a reference of another crossing, another traffic
-    direction or another accelerometer position, or one that shares no speed range with the recordings.
+
+def comparable_traffic(results: list, reference_results: list, *, label: str,
+                       reference_label: str) -> tuple[Traffic, Traffic]:
+    """The traffic of the recordings and of the reference period in history mode, compared like with like.
+
+    Both take the recordings' direction. When the speed range the two periods share (each period's central
+    90 %, intersected) holds at least ``MIN_WHEELS`` usable wheels of each, both are restricted to it (the
+    same traffic); otherwise each keeps its own band and the reference is carried to the recordings' speed
+    by the model's speed trend (:func:`speed_corrected`). Refuses (``ReferenceMismatch``, naming both
+    inputs) a reference of another crossing, another traffic direction or another accelerometer position.
     """
     wheels = [w for r in results for w in r.wheels]
     ref_wheels = [w for r in reference_results for w in r.wheels]
@@ -124,14 +133,25 @@ def comparable_traffic(results: list, reference_results: list, *, label: str, re
     if positions[0] != positions[1]:
         raise ReferenceMismatch(f"{pair}: the reference must have the accelerometer at the same position, found "
                                 f"accelerometer_x_m {sorted(positions[0])} and {sorted(positions[1])} m")
-    lo, hi = max(current.speed_kmh[0], ref.speed_kmh[0]), min(current.speed_kmh[1], ref.speed_kmh[1])
-    if lo > hi:
-        raise ReferenceMismatch(f"{pair}: no common speed range ({current.speed_kmh[0]:.0f}-{current.speed_kmh[1]:.0f} "
-                                f"against {ref.speed_kmh[0]:.0f}-{ref.speed_kmh[1]:.0f} km/h)")
-    kept = [float(w.speed_kmh) for w in wheels
-            if w.impact_g is not None and w.direction == current.direction and lo <= w.speed_kmh <= hi]
-    return Traffic(direction=current.direction, speed_kmh=(lo, hi), speed_kmh_median=float(np.median(kept)),
-                   speeds_kmh=tuple(kept))
+    band = (max(current.speed_kmh[0], ref.speed_kmh[0]), min(current.speed_kmh[1], ref.speed_kmh[1]))
+    if (band[0] <= band[1] and _usable(wheels, current.direction, band) >= MIN_WHEELS
+            and _usable(ref_wheels, current.direction, band) >= MIN_WHEELS):
+        common = []
+        for ws in (wheels, ref_wheels):
+            kept = [float(w.speed_kmh) for w in ws
+                    if w.impact_g is not None and w.direction == current.direction and band[0] <= w.speed_kmh <= band[1]]
+            common.append(Traffic(direction=current.direction, speed_kmh=band, speed_kmh_median=float(np.median(kept)),
+                                  speeds_kmh=tuple(kept)))
+        return common[0], common[1]
+    return current, ref
+
+
+def speed_corrected(reference: MeasuredIndicators, trend: dict) -> MeasuredIndicators:
+    """The reference period's impacts carried from its median speed to the recordings' by the model's trend
+    (scaled by the designed mean impact's ratio between the two speeds). The fatigue area is kept as measured:
+    the model's location trend is not reliable (:func:`service.comparator.simulated.designed_speed_trend`)."""
+    ratio = trend["to"]["impact_g"] / trend["from"]["impact_g"]
+    return replace(reference, impact_g_mean=reference.impact_g_mean * ratio, impact_g_std=reference.impact_g_std * ratio)
 
 
 def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, seed: int = 0,
@@ -155,8 +175,9 @@ def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, see
     reference_side = None
     if reference_results:
         ref_where = _label(reference_results, reference_label)
-        traffic = comparable_traffic(results, reference_results, label=where, reference_label=ref_where)
-        reference_side = measured_side(reference_results, traffic, label=f"reference {ref_where}")
+        traffic, reference_traffic = comparable_traffic(results, reference_results, label=where,
+                                                        reference_label=ref_where)
+        reference_side = measured_side(reference_results, reference_traffic, label=f"reference {ref_where}")
     else:
         traffic = select_traffic(wheels) if wheels else None
     side = measured_side(results, traffic, label=label)
@@ -178,6 +199,12 @@ def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, see
         # outside the modelled track): name the recordings
         raise AssessmentInputError(f"{where}: {exc}") from exc
     reference = None if reference_side is None else _indicators(reference_side)
+    speed_correction = None
+    if reference_side is not None and reference_side.traffic.speed_kmh != side.traffic.speed_kmh:
+        # no usable common speed range: carry the reference to the recordings' speed by the model's trend
+        speed_correction = designed_speed_trend(side.installation, side.traffic.direction,
+                                                (reference_side.traffic.speed_kmh_median, side.traffic.speed_kmh_median))
+        reference = speed_corrected(reference, speed_correction)
     margins = None if reference is not None else design_margins(side.traffic.direction)
     doc = assess(measured, designed.indicators, None if worn is None else worn.indicators, side.per_day,
                  margins=margins, reference=reference)
@@ -186,7 +213,9 @@ def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, see
                                  "data": reference_version,
                                  "impact_x_m_mean": reference_side.indicators.get("impact_x_m_mean"),
                                  "impact_x_m_std": reference_side.indicators.get("impact_x_m_std"),
-                                 "speed_kmh_mean": _mean(reference_side.speeds_kmh)})
+                                 "speed_kmh_mean": _mean(reference_side.speeds_kmh),
+                                 "speed_comparison": "common_range" if speed_correction is None else "model_speed_trend",
+                                 "speed_correction": speed_correction})
         doc["measured"]["speed_kmh_mean"] = _mean(side.speeds_kmh)
     doc["measured"]["impact_x_m_mean"] = ind.get("impact_x_m_mean")
     doc["measured"]["impact_x_m_std"] = ind.get("impact_x_m_std")

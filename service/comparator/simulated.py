@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from service.comparator.indicators import SimulatedIndicators
+from service.comparator.measured import Traffic
 
 
 @dataclass
@@ -81,3 +82,28 @@ def simulate_condition(installation, traffic, profiles=None, wheels: int = 200, 
                          aligned_time_s=np.asarray(result.aligned_time_s, dtype=float).tolist(),
                          aligned_g=aligned_mean.tolist(), contact_force=contact_force, summary=summary,
                          wall_s=time.perf_counter() - started)
+
+
+SPEED_TREND_WHEELS = 40  # Monte Carlo wheels per speed: the mean impact of one centred wheel jumps with speed
+
+
+def designed_speed_trend(installation, direction: str, speeds_kmh: tuple[float, float], *,
+                         wheels: int = SPEED_TREND_WHEELS, seed: int = 0) -> dict:
+    """The designed crossing's Monte Carlo mean impact (g) and location (m) at two speeds (km/h).
+
+    For history mode when the two periods share no usable speed range: the model's speed trend of the impact
+    carries the reference period's impacts to the recordings' speed (the trend, not the level, is taken
+    from the model). The locations are reported, not used: the model's impact location moves between its
+    two sensor peaks with speed (docs/validation.md, "Facing impact location: two sensor peaks").
+    """
+    from sim.simulation import simulate
+
+    out = {}
+    for name, speed in zip(("from", "to"), speeds_kmh):
+        traffic = Traffic(direction=direction, speed_kmh=(float(speed), float(speed)), speed_kmh_median=float(speed))
+        per_wheel = simulate(_options(installation, traffic, None, wheels, seed)).per_wheel
+        out[name] = {"speed_kmh": float(speed),
+                     "impact_g": float(np.mean([w["impact_g"] for w in per_wheel])),
+                     "impact_x_m": float(np.mean([w["impact_x_m"] for w in per_wheel]))}
+    out["monte_carlo_wheels"] = wheels
+    return out

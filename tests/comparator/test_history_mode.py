@@ -114,8 +114,20 @@ def test_speeds_are_compared_in_the_common_range(periods, stand_in_simulator, tm
     assert doc["measured"]["speed_kmh"] == [low, high] and doc["reference"]["speed_kmh"] == [low, high]
 
 
-@pytest.mark.parametrize("other, rule", [("trailing", "same direction"), ("other_sensor", "same position"),
-                                         ("slow", "no common speed range")])
+def test_without_a_common_speed_range_the_model_speed_trend_carries_the_reference(periods, stand_in_simulator):
+    # the same healthy crossing, reference at 128-144 km/h, recordings at 80-100 km/h
+    doc = crossing.assess_crossing(periods["slow"], reference=periods["reference"], mc_wheels=20)
+    ref = doc["reference"]
+    assert doc["mode"] == "history" and ref["speed_comparison"] == "model_speed_trend"
+    trend = ref["speed_correction"]
+    assert trend["from"]["speed_kmh"] > 125 and trend["to"]["speed_kmh"] < 101
+    measured_at_ref_speed = crossing.assess_crossing(periods["reference"], mc_wheels=20)["measured"]["impact_g_mean"]
+    ratio = trend["to"]["impact_g"] / trend["from"]["impact_g"]
+    assert ref["impact_g_mean"] == pytest.approx(measured_at_ref_speed * ratio, rel=0.02)
+    assert ref["speed_kmh"] != doc["measured"]["speed_kmh"]
+
+
+@pytest.mark.parametrize("other, rule", [("trailing", "same direction"), ("other_sensor", "same position")])
 def test_a_reference_that_is_not_comparable_is_refused_naming_both_folders(periods, other, rule, capsys):
     with pytest.raises(ReferenceMismatch, match=rule):
         crossing.assess_crossing(periods["healthy"], reference=periods[other], mc_wheels=5)
