@@ -82,9 +82,10 @@ def _add_error_answers(app: FastAPI) -> None:
 
     from ingest.exceptions import RecordingError
     from service.comparator.exceptions import AssessmentInputError
+    from service.diagnosis.exceptions import DiagnosisInputError
     from sim.exceptions import ParameterError, ProfileError
 
-    for exc_type in (RecordingError, ProfileError, ParameterError, AssessmentInputError):
+    for exc_type in (RecordingError, ProfileError, ParameterError, AssessmentInputError, DiagnosisInputError):
         app.add_exception_handler(exc_type, _invalid_input)
 
 

@@ -33,10 +33,12 @@ class UsageError(ValueError):
 def _invalid_input_types() -> tuple[type[BaseException], ...]:
     from ingest.exceptions import RecordingError
     from service.comparator.exceptions import AssessmentInputError
+    from service.diagnosis.exceptions import DiagnosisInputError
     from service.exceptions import InvalidRequest
     from sim.exceptions import ParameterError, ProfileError
 
-    return (RecordingError, ProfileError, ParameterError, InvalidRequest, AssessmentInputError, UsageError)
+    return (RecordingError, ProfileError, ParameterError, InvalidRequest, AssessmentInputError, DiagnosisInputError,
+            UsageError)
 
 
 def build_parser() -> argparse.ArgumentParser:

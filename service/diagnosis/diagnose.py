@@ -1,174 +1,169 @@
-"""The diagnosis end to end: calibrate, locate, explain, model-and-fit, rank, decide, report (diagnosis.md)."""
+"""The differential diagnosis end to end (diagnosis.md; docs/diagnosis.md, "Pipeline").
+
+1. features of every wheel of both periods (change.py); the measured change per speed group of the period
+   under test; the noise floor from the baseline's two halves;
+2. screening: each mechanism's signature in the measured change alone (screening.py);
+3. calibration of the MBS on the baseline (calibrate.py);
+4. fit.before: the measured change against the calibrated model's no-effect change (the model at each
+   period's own speeds, so another speed mix is not taken for damage);
+5. every candidate whose signature is present is added to the model and fitted to the measured change
+   (fitting.py), in parallel on the executor;
+6. the significance rule names one or ``none``; the report of diagnosis.md.
+"""
 
 from __future__ import annotations
 
 import json
 import time
 from concurrent.futures import Executor
+from dataclasses import replace
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
-from .calibrate import calibrate_on_the_closer_crossing
-from .discrepancy import BaselineDiscrepancy, matched_noise_floor, matched_summary, shrinkage_weight
-from .candidates import CANDIDATES, MECHANISMS
-from .evaluation import Evaluator
-from .fitting import CandidateFit, decide, fit_one, rank
-from .locate import FATIGUE_QUANTILES, locate
-from .metric import METRIC_NAME, misfit_parts, split_half_noise_floor
-from .model import EffectSettings
-from .residuals import prior_rank, residual_indicators
+from .calibrate import calibrate
+from .candidates import MECHANISMS
+from .change import (FREQUENCIES_HZ, METRIC_NAME, WINDOW_S, Change, change_edges, misfit_parts, noise_floor,
+                     wheel_features)
+from .exceptions import DiagnosisInputError
+from .fitting import Decision, Problem, decide, fit_one
+from .forward import Period, simulate
+from .residuals import residual_indicators
 from .responses import ResponseSet
-from .signatures import screen
+from .screening import SIGNIFICANT_Z, screen
 
-WINDOW_S = (-0.005, 0.050)   # seed 002 Fig. 3 shows 70 ms; 50 ms stays clear of the next axle of a bogie (2.5 m at 140 km/h: 64 ms)
-
-
-FORWARD_MODEL_NAMES = {
-    "mbs": "sim (rail-beam track, sensor at the recordings' accelerometer_x_m, HHT-alpha; service.diagnosis.mbs_model)",
-    "reduced": "service.diagnosis.model (reduced moving-track model)",
-}
+MIN_WHEELS = 8
+FATIGUE_QUANTILES = (0.1, 0.9)
 
 
-def _profiles_text(profiles) -> str:
+def _profiles_text(profiles) -> str | None:
+    if profiles is None:
+        return None
     if isinstance(profiles, (str, Path)):
         profiles = json.loads(Path(profiles).read_text())
     return json.dumps(profiles, sort_keys=True)
 
 
-def _impact_x_slope_m_per_mm(evaluator: Evaluator, calibrated, simulated) -> float:
-    """How far the simulated impact moves per mm of lateral offset: a regression over the simulated wheels."""
-    lateral_mm = calibrated.lateral_std_mm * np.asarray(evaluator.cases.lateral_draw, float)
-    if np.ptp(lateral_mm) <= 0:
-        return 0.0
-    return float(np.polyfit(lateral_mm, simulated.impact_x_m, 1)[0])
-
-
-def _round(x, n=5):
+def _r(x, n=4):
     return float(round(float(x), n))
 
 
-def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = "", mechanisms=MECHANISMS,
-             executor: Executor | None = None, max_evaluations: int = 45, calibration_evaluations: int = 150,
-             plot_path=None, residuals: list[dict] | None = None, forward: str = "mbs", profiles=None,
-             model_discrepancy: bool = True) -> dict:
-    """Diagnose ``under_test`` against a model calibrated on ``baseline``; returns the diagnosis.md report.
+def check_periods(baseline: ResponseSet, under_test: ResponseSet) -> None:
+    if baseline.direction != under_test.direction:
+        raise DiagnosisInputError(f"the baseline is {baseline.direction} and the period under test "
+                                  f"{under_test.direction}: a diagnosis compares one direction of travel")
+    if baseline.sensor_x_m != under_test.sensor_x_m:
+        raise DiagnosisInputError(f"the baseline's accelerometer is at {baseline.sensor_x_m} m and the period under "
+                                  f"test's at {under_test.sensor_x_m} m: a diagnosis compares one sensor position")
+    if baseline.n_wheels < MIN_WHEELS or under_test.n_wheels < MIN_WHEELS:
+        raise DiagnosisInputError(f"the diagnosis needs at least {MIN_WHEELS} regular wheels on each side "
+                                  f"(baseline {baseline.n_wheels}, under test {under_test.n_wheels})")
 
-    ``executor`` (a concurrent.futures pool) fits the candidates in parallel; without one they run in turn.
-    ``residuals``: the comparator's unexplained residuals of the crossing's latest assessment
-    (service.diagnosis.residuals): reported in ``mismatch.indicators["comparator_residuals"]``, and their
-    ``suspected_sources`` order the screening and break ties of the score (never the ranking itself).
-    ``forward``: the forward model (evaluation.FORWARD_MODELS): ``"mbs"``, the project's simulator ``sim``;
-    ``"reduced"``, the one-wheel moving-track model of the robustness checks.
-    ``profiles``: measured crossing-profiles/1 (a path or the document) of the crossing under test: the MBS
-    then runs the period under test on their contact tables (the baseline is calibrated on the designed crossing
-    or on them, whichever reproduces it better: calibrate.calibrate_on_the_closer_crossing), so
-    the wear is background and the answer is what remains (diagnosis.md).
-    ``model_discrepancy``: add the model-form part of what the calibration leaves on the baseline to every
-    simulation of the period under test (discrepancy.py: shrunk by the baseline's own scatter), so the
-    diagnosis compares what changed since the baseline; False compares the calibrated simulation as it is.
+
+def mismatch(change: Change, baseline: ResponseSet, under_test: ResponseSet) -> dict:
+    """Where the measured change lies: impact locations, time after the impact, wavelet band."""
+    d, s = change.pooled("gws")
+    hit = np.abs(d) >= SIGNIFICANT_Z * s
+    band = [float(FREQUENCIES_HZ[hit].min()), float(FREQUENCIES_HZ[hit].max())] if hit.any() else None
+    de, se = change.pooled("envelope")
+    slices = np.flatnonzero(np.abs(de) >= SIGNIFICANT_Z * se)
+    time_s = ([_r(WINDOW_S[0] + 0.005 * slices.min()), _r(WINDOW_S[0] + 0.005 * (slices.max() + 1))]
+              if slices.size else None)
+    test_area = [_r(q) for q in np.quantile(under_test.impact_x_m, FATIGUE_QUANTILES)]
+    base_area = [_r(q) for q in np.quantile(baseline.impact_x_m, FATIGUE_QUANTILES)]
+    return {"x_m": test_area, "time_s_after_impact": time_s, "band_hz": band,
+            "indicators": {"impact_x_m": {"measured": test_area, "baseline": base_area},
+                           "impact_g": {"measured": _r(np.median(under_test.impact_g), 2),
+                                        "baseline": _r(np.median(baseline.impact_g), 2)},
+                           "spectral_change_db": {"frequency_hz": [round(f, 1) for f in FREQUENCIES_HZ],
+                                                  "change_db": [round(x, 2) for x in d],
+                                                  "standard_error_db": [round(x, 3) for x in s]}}}
+
+
+def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = "", mechanisms=MECHANISMS,
+             executor: Executor | None = None, max_evaluations: int = 40, calibration_evaluations: int = 60,
+             plot_path=None, residuals: list[dict] | None = None, profiles=None,
+             progress: Callable[[str, int, int], None] | None = None) -> dict:
+    """Diagnose the change from ``baseline`` to ``under_test`` (one crossing, direction and sensor); returns the
+    diagnosis.md report.
+
+    ``executor`` (a concurrent.futures pool) fits the candidates in parallel. ``profiles``: measured
+    crossing-profiles/1 of the crossing under test (a path or the document): the period under test is simulated
+    on their contact tables, so the wear is background. ``residuals``: the comparator's unexplained residuals
+    of the crossing, reported under ``mismatch.indicators.comparator_residuals``. ``progress(step, done,
+    total)`` is told as the work advances (the CLI's progress display).
     """
     started = time.perf_counter()
-    if baseline.n_wheels < 8 or under_test.n_wheels < 8:
-        raise ValueError(f"the diagnosis needs at least 8 regular wheels on each side "
-                         f"(baseline {baseline.n_wheels}, under test {under_test.n_wheels})")
-    if baseline.direction != under_test.direction:
-        # a facing and a trailing wheel hit the crossing at different places (loading.load_periods picks one)
-        raise ValueError(f"the baseline is {baseline.direction} and the period under test {under_test.direction}: "
-                         "a diagnosis compares one direction of travel")
-    if baseline.sensor_x_m != under_test.sensor_x_m:
-        # the baseline's model-form discrepancy is the one seen at its sensor (loading.load_periods refuses too)
-        raise ValueError(f"the baseline's accelerometer is at {baseline.sensor_x_m} m and the period under test's at "
-                         f"{under_test.sensor_x_m} m: a diagnosis compares one sensor position")
-    baseline = baseline.window(WINDOW_S)
-    under_test = under_test.window(WINDOW_S)
-    baseline_evaluator = Evaluator.for_measured(baseline, forward=forward)
-    if profiles is not None and forward != "mbs":
-        raise ValueError("measured profiles need the MBS forward model")
-    calibration, calibrated, baseline_crossing = calibrate_on_the_closer_crossing(
-        baseline, baseline_evaluator, _profiles_text(profiles) if profiles is not None else None,
-        calibration_evaluations, executor)
+    tell = progress or (lambda step, done, total: None)
+    check_periods(baseline, under_test)
+    baseline, under_test = baseline.window(WINDOW_S), under_test.window(WINDOW_S)
+    tell("features", 0, 1)
+    base_features, test_features = wheel_features(baseline), wheel_features(under_test)
+    edges = change_edges(under_test)
+    measured = Change.between(base_features, test_features, edges)
+    floor = noise_floor(base_features, baseline.file_index)
+    screening = screen(measured, baseline, under_test)
+    tell("calibration", 0, 1)
+    calibration = calibrate(baseline, max_evaluations=calibration_evaluations)
+    crossing = calibration.crossing
+    base_period = Period.of(baseline.speed_kmh, change_edges(baseline), baseline.direction, baseline.sensor_x_m)
+    simulated_baseline = wheel_features(simulate(base_period.cases, crossing))
+    crossing_under_test = replace(crossing, profiles_json=_profiles_text(profiles))
+    test_period = Period.of(under_test.speed_kmh, edges, under_test.direction, under_test.sensor_x_m)
+    context = {"impact_x_m": float(np.median(baseline.impact_x_m)), "lateral_std_mm": crossing.lateral_std_mm,
+               "wavelength_m": (screening["surface_irregularity"].get("peaks") or [{}])[0].get("wavelength_m")}
+    problem = Problem(measured, simulated_baseline, test_period, crossing_under_test, floor, context)
+    parts_before = problem.parts()
+    fit_before = parts_before["total"]
 
-    evaluator = Evaluator.for_measured(under_test, forward=forward)
-    noise_floor = split_half_noise_floor(under_test, evaluator.edges)
-    baseline_noise_floor = split_half_noise_floor(baseline, baseline_evaluator.edges)
-    # the baseline as recorded at the speeds under test, and the calibrated baseline model there:
-    # their difference is the model form the calibration could not remove (discrepancy.py)
-    matched = matched_summary(baseline, evaluator.measured_summary)
-    matched_floor = matched_noise_floor(baseline, evaluator.measured_summary)
-    simulated_calibrated = evaluator.simulate(calibration.parameters)
-    summary_calibrated = evaluator.summary(simulated_calibrated)
-    weight = shrinkage_weight(calibration.misfit, baseline_noise_floor) if model_discrepancy else 0.0
-    discrepancy = BaselineDiscrepancy.between(matched, summary_calibrated, weight)
-    evaluator.discrepancy = discrepancy
-    noise_floor += weight ** 2 * matched_floor   # the baseline's scatter the discrepancy carries
-    # what the (corrected) model still misses on the baseline, on the groups under test
-    baseline_residual = misfit_parts(matched, discrepancy.apply(summary_calibrated)).total
-    # with measured profiles the period under test runs on their tables; without, it is the same simulation
-    simulated_before = simulated_calibrated if calibrated is calibration.parameters else evaluator.simulate(calibrated)
-    impact_x_slope = _impact_x_slope_m_per_mm(evaluator, calibrated, simulated_before)
-    summary_before = evaluator.summary(simulated_before)
-    parts_before = misfit_parts(evaluator.measured_summary, summary_before)
-    fit_before = parts_before.total
-    mismatch = locate(under_test, simulated_before, evaluator.measured_summary, summary_before)
-    evidence, hints = screen(mismatch["indicators"])
-    residuals = residuals or []
-    prior = prior_rank(residuals, mechanisms)
-    mechanisms = sorted(mechanisms, key=prior.__getitem__)
-    if residuals:
-        mismatch["indicators"]["comparator_residuals"] = residual_indicators(residuals)
-        for mechanism, entry in evidence.items():
-            named_by = [r["indicator"] for r in residuals if mechanism in r.get("suspected_sources", [])]
-            if named_by:
-                entry["suspected_by_comparator"] = named_by
-    fatigue = [float(q) for q in np.quantile(under_test.impact_x_m, FATIGUE_QUANTILES)]
-    context = {"fatigue_area_m": fatigue, "impact_x_slope_m_per_mm": impact_x_slope, **hints}
-
-    jobs = [(m, evaluator, calibrated, context, max_evaluations) for m in mechanisms]
-    fits: list[CandidateFit] = list(executor.map(fit_one, jobs)) if executor else [fit_one(j) for j in jobs]
-    # rule 5 (fitting.decide): the best-ranked effect added to the calibrated baseline model,
-    # scored on the baseline as recorded at the speeds under test
-    best = rank(fits, prior if residuals else None)[0] if fits else None
-    baseline_with_effect = None
-    if best is not None:
-        best_effect = CANDIDATES[best.mechanism].settings(best.values, dict(context, calibrated=calibrated))
-        baseline_with_effect = misfit_parts(matched, evaluator.summary(
-            evaluator.simulate(calibration.parameters, best_effect))).total
-    decision = decide(fits, fit_before, noise_floor, baseline_residual, prior if residuals else None,
-                      baseline_with_effect=baseline_with_effect, baseline_noise_floor=matched_floor)
-
-    if decision.accepted is not None:
-        fit_after = decision.accepted.fit_after
-        parts_after = decision.accepted.misfit_parts
-        parameters = decision.accepted.parameters
-        effect = CANDIDATES[decision.mechanism].settings(decision.accepted.values, dict(context, calibrated=calibrated))
+    to_fit = [m for m in mechanisms if screening.get(m, {}).get("present")
+              and not (m == "surface_irregularity" and not context["wavelength_m"])]
+    tell("candidates", 0, len(to_fit))
+    jobs = [(m, problem, max_evaluations) for m in to_fit]
+    fits = []
+    if executor is not None and jobs:
+        for fit in executor.map(fit_one, jobs):
+            fits.append(fit)
+            tell("candidates", len(fits), len(to_fit))
     else:
-        fit_after, parts_after, parameters, effect = fit_before, parts_before.as_dict(), {}, EffectSettings()
-
+        for job in jobs:
+            fits.append(fit_one(job))
+            tell("candidates", len(fits), len(to_fit))
+    decision: Decision = decide(fits, fit_before, floor, screening)
+    ranked = sorted(fits, key=lambda f: f.score(floor))
+    if decision.accepted is not None:
+        fit_after, parts_after, parameters = decision.accepted.fit_after, decision.accepted.parts, decision.accepted.parameters
+    else:
+        fit_after, parts_after, parameters = fit_before, parts_before, {}
     report = {
         "crossing_id": crossing_id or under_test.crossing_id,
-        "mismatch": mismatch,
+        "mismatch": mismatch(measured, baseline, under_test),
         "mechanism": decision.mechanism,
-        "parameters": parameters,
-        "ranking": [f.ranking_entry() for f in rank(fits, prior if residuals else None)],
-        "fit": {"metric": METRIC_NAME, "before": _round(fit_before), "after": _round(fit_after),
-                "parts_before": {k: _round(v) for k, v in parts_before.as_dict().items()},
-                "parts_after": {k: _round(v) for k, v in parts_after.items()}},
-        "significance": {"rule": "fitting.decide (docs/diagnosis.md)",
-                         **{k: (v if isinstance(v, dict) or v is None else _round(v)) for k, v in decision.reasons.items()}},
-        "signatures": evidence,
-        "screening_order": list(mechanisms),
-        "calibration": dict(calibration.to_dict(), crossing=baseline_crossing,
-                            discrepancy=discrepancy.to_dict(), baseline_noise_floor=_round(baseline_noise_floor)),
+        "parameters": {k: (list(v) if isinstance(v, tuple) else v) for k, v in parameters.items()},
+        "precision": decision.accepted.precision if decision.accepted is not None else {},
+        "ranking": [f.ranking_entry(floor) for f in ranked],
+        "fit": {"metric": METRIC_NAME, "before": _r(fit_before), "after": _r(fit_after), "noise_floor": _r(floor),
+                "parts_before": {k: _r(v) for k, v in parts_before.items()},
+                "parts_after": {k: _r(v) for k, v in parts_after.items()}},
+        "screening": screening,
+        "significance": {"rule": "fitting.decide (docs/diagnosis.md)", **decision.reasons},
+        "calibration": calibration.to_dict(),
         "n_wheels": {"baseline": baseline.n_wheels, "under_test": under_test.n_wheels},
-        "model": {"forward_model": FORWARD_MODEL_NAMES[forward], "window_s": list(WINDOW_S),
-                  "direction": under_test.direction, "sensor_x_m": under_test.sensor_x_m},
+        "speed_groups_kmh": [round(v, 1) for v in measured.speed_kmh],
+        "model": {"forward_model": "sim (rail-beam track, HHT-alpha; service.diagnosis.forward)",
+                  "window_s": list(WINDOW_S), "direction": under_test.direction,
+                  "sensor_x_m": under_test.sensor_x_m, "profiles": profiles is not None},
+        "n_evaluations": problem.n_evaluations + sum(f.n_evaluations for f in fits) + calibration.n_evaluations,
         "elapsed_s": round(time.perf_counter() - started, 2),
     }
+    if residuals:
+        report["mismatch"]["indicators"]["comparator_residuals"] = residual_indicators(residuals)
     if plot_path is not None:
-        from .plots import plot_before_after
+        from .plots import plot_change
 
-        simulated_after = evaluator.simulate(calibrated, effect)
-        plot_before_after(under_test, simulated_before, simulated_after, evaluator, report, plot_path)
+        effects = decision.accepted.effects if decision.accepted is not None else []
+        plot_change(measured, problem.simulated_change(), problem.simulated_change(effects) if effects else None,
+                    report, plot_path)
         report["plot"] = str(plot_path)
     return report

@@ -1,37 +1,9 @@
-"""Model-and-fit: fit each candidate effect, rank with a parameter penalty, decide significance.
+"""Fit one candidate to the measured change, rank the candidates and decide (docs/diagnosis.md, "Fitting" and
+"The significance rule").
 
-Fitting: the candidate's signature-derived starting points are scored
-(one simulation each), and a bounded local search (scipy.optimize:
-``minimize_scalar`` bounded for one parameter, Powell with bounds for
-more, in unit coordinates) runs from the best two.
-
-Ranking: ``score = fit_after * (1 + PENALTY_PER_PARAMETER * k)`` with ``k``
-fitted parameters, so an effect must lower the misfit by more than
-PENALTY_PER_PARAMETER per parameter it adds to earn its place (a relative
-penalty, so it means the same on a 0.05 or a 0.5 misfit).
-
-Significance (answer ``none`` otherwise): the best-scored candidate is
-accepted only if all hold —
-
-1. ``fit_before > NOISE_FACTOR * noise_floor``: the mismatch stands out of
-   the noise floor (the misfit wheel-to-wheel scatter alone gives, from
-   two random halves of the recordings under test,
-   metric.split_half_noise_floor);
-2. ``fit_before > baseline_residual + noise_floor``: the recordings differ
-   from the model by more than the calibration left on the baseline itself
-   (a model-form difference present in both periods is not a mechanism);
-3. ``fit_before - score >= MIN_EXPLAINED_SHARE * (fit_before - baseline_residual)``
-   and ``score <= MAX_SCORE_RATIO * fit_before``: the penalised misfit
-   removes at least half of the excess over what the calibration left on
-   the baseline (the model-form residual no effect can remove), and at least
-   a tenth of the misfit;
-4. ``fit_before - fit_after > NOISE_FACTOR * noise_floor``: the drop itself
-   is larger than what fitting the scatter could buy;
-5. the best candidate's fitted effect, added to the calibrated model, does
-   not fit the baseline better: its misfit there stays above
-   ``baseline_residual - NOISE_FACTOR * baseline_noise_floor``. An effect
-   that also improves the baseline compensates a model-form difference
-   present in both periods; it is not what changed.
+The simulated change of a candidate is the calibrated model *with* the effect at the speeds under test minus
+the same model *without* it at the baseline's speeds (common lateral draws), so what the model gets wrong about
+the healthy crossing cancels and a speed mix is not taken for damage.
 """
 
 from __future__ import annotations
@@ -41,98 +13,133 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
-from .candidates import CANDIDATES, Candidate
-from .evaluation import Evaluator
+from .candidates import CANDIDATES
+from .change import Change, WheelFeatures, misfit_parts, paired_standard_errors, wheel_features
+from .forward import CalibratedCrossing, Period, simulate
 
-PENALTY_PER_PARAMETER = 0.04
-NOISE_FACTOR = 3.0
-MAX_SCORE_RATIO = 0.9
-MIN_EXPLAINED_SHARE = 0.5
+# the significance rule (decide)
+MIN_CHANGE_FLOORS = 3.0          # the measured change must exceed sampling: fit.before >= 3 noise floors
+MIN_IMPROVEMENT_FLOORS = 3.0     # the effect must earn its place: before - after >= 3 noise floors
+MAX_AFTER_OVER_BEFORE = 0.5      # and explain at least half of the change
+MIN_MARGIN_FLOORS = 3.0          # another mechanism within 3 noise floors of the best: ambiguous, none named
+PRECISION_STEP_U = 0.04          # step (unit coordinates) of the curvature behind each parameter's precision
+
+
+@dataclass
+class Problem:
+    """What every evaluation of every candidate needs (picklable: candidates run in other processes)."""
+
+    measured: Change
+    simulated_baseline: WheelFeatures
+    period: Period
+    crossing: CalibratedCrossing       # the model under test (with measured profiles when given)
+    noise_floor: float
+    context: dict
+    n_evaluations: int = 0
+    # the simulated change's standard errors, from the no-effect simulation and then held: a candidate must
+    # not widen its own tolerance by scattering its wheels
+    simulated_se: list | None = None
+
+    def simulated_change(self, effects=()) -> Change:
+        self.n_evaluations += 1
+        simulated = wheel_features(simulate(self.period.cases, self.crossing, effects))
+        change = Change.between(self.simulated_baseline, simulated, self.measured.edges)
+        if self.simulated_se is None:
+            self.simulated_se = paired_standard_errors(self.simulated_baseline, simulated, self.measured.edges,
+                                                       self.period.wheels_per_group)
+        change.se = self.simulated_se
+        return change
+
+    def parts(self, effects=()) -> dict:
+        return misfit_parts(self.measured, self.simulated_change(effects))
 
 
 @dataclass
 class CandidateFit:
     mechanism: str
-    values: dict
-    parameters: dict                # reported: fitted plus fixed
     fit_after: float
-    score: float
+    parts: dict
+    parameters: dict                   # every parameter of the effect as fitted or held
+    fitted: dict                       # the fitted ones
+    precision: dict                    # +- of each fitted one (misfit rises by one noise floor)
+    n_parameters: int
     n_evaluations: int
-    misfit_parts: dict = field(default_factory=dict)
+    effects: list = field(default_factory=list)
 
-    def ranking_entry(self) -> dict:
-        return {"mechanism": self.mechanism, "fit_after": round(self.fit_after, 5), "score": round(self.score, 5),
-                "parameters": self.parameters}
+    def score(self, noise_floor: float) -> float:
+        """The raw misfit plus one noise floor per parameter (a parameter must earn its place)."""
+        return self.fit_after + noise_floor * self.n_parameters
+
+    def ranking_entry(self, noise_floor: float) -> dict:
+        return {"mechanism": self.mechanism, "fit_after": round(self.fit_after, 4),
+                "score": round(self.score(noise_floor), 4), "parameters": _rounded(self.parameters),
+                "precision": _rounded(self.precision), "n_evaluations": self.n_evaluations}
 
 
-def penalised(fit_after: float, n_parameters: int) -> float:
-    return float(fit_after * (1.0 + PENALTY_PER_PARAMETER * n_parameters))
+def _rounded(d: dict) -> dict:
+    return {k: (round(v, 4) if isinstance(v, float) else ([round(x, 4) for x in v] if isinstance(v, (list, tuple)) else v))
+            for k, v in d.items()}
 
 
-def fit_candidate(candidate: Candidate, evaluator: Evaluator, calibrated, context: dict,
-                  max_evaluations: int = 45) -> CandidateFit:
-    params = candidate.parameters
-    context = dict(context, calibrated=calibrated)
-    start_evals = evaluator.n_evaluations
+def fit_candidate(mechanism: str, problem: Problem, max_evaluations: int = 40) -> CandidateFit:
+    """Scan the candidate's discrete alternatives at a neutral middle of its ranges, then fit its continuous
+    parameters on the best one (bounded Brent in one dimension, Powell in two)."""
+    candidate = CANDIDATES[mechanism]
+    context = problem.context
+    bounds = candidate.bounds(context)
+    start_evaluations = problem.n_evaluations
 
-    def values_of(u):
-        return {p.name: p.from_unit(x) for p, x in zip(params, np.atleast_1d(u))}
+    def total(u, fixed):
+        values = {p.name: p.from_unit(x) for p, x in zip(bounds, np.atleast_1d(u))}
+        return problem.parts(candidate.effects(values, fixed))["total"]
 
-    def objective(u):
-        return evaluator.misfit(calibrated, candidate.settings(values_of(u), context))
-
-    starts = []
-    for start in candidate.starts(context):
-        u = np.array([p.to_unit(np.clip(start[p.name], *p.bounds)) for p in params])
-        label = candidate.basin(start, context) if candidate.basin else ""
-        starts.append((objective(u), u, label))
-    starts.sort(key=lambda item: item[0])
-    if candidate.second_scan:
-        # around the best two starts of distinct first parameters (an irregularity's wavelength): the best two
-        # starts are often one wavelength at two phases, and one basin of a multimodal misfit
-        seeds = []
-        for _, u0, _ in starts:
-            if all(abs(u0[0] - s[0]) > 1e-9 for s in seeds):
-                seeds.append(u0)
-            if len(seeds) == 2:
-                break
-        for u0 in seeds:
-            for start in candidate.second_scan(values_of(u0), context):
-                u = np.array([p.to_unit(np.clip(start[p.name], *p.bounds)) for p in params])
-                starts.append((objective(u), u, ""))
-        starts.sort(key=lambda item: item[0])
-    best_f, best_u = starts[0][0], starts[0][1]
-    remaining = max(40, max_evaluations - len(starts))
-    if candidate.basin:
-        # the best start of each basin, sharing the budget
-        heads = {}
-        for f0, u0, label in starts:
-            heads.setdefault(label, (f0, u0))
-        plan = [(head, remaining // len(heads)) for head in heads.values()]
-    elif len(starts) > 1 and starts[1][0] <= 1.5 * starts[0][0]:
-        # the best start with most of the budget, the runner-up too when it is close
-        plan = [(starts[0][:2], (2 * remaining) // 3), (starts[1][:2], remaining // 3)]
-    else:
-        plan = [(starts[0][:2], remaining)]
-    for (f0, u0), budget in plan:
-        if len(params) == 1:
-            width = 0.25
-            lo, hi = max(0.0, u0[0] - width), min(1.0, u0[0] + width)
-            result = minimize_scalar(lambda x: objective(np.array([x])), bounds=(lo, hi), method="bounded",
-                                     options={"maxiter": budget, "xatol": 2e-3})
-            f, u = float(result.fun), np.array([result.x])
+    # the middle of each range in its own scale: a neutral start, not a guess at an answer
+    middle = np.full(len(bounds), 0.5)
+    if mechanism == "surface_irregularity":
+        middle[0] = bounds[0].to_unit(context["wavelength_m"]) if context.get("wavelength_m") else 0.5
+    alternatives = candidate.alternatives(context)
+    scored = sorted(((total(middle, fixed), i) for i, fixed in enumerate(alternatives)))
+    # the two best alternatives are fitted in full: the scan at one value can misjudge a close pair
+    best = None
+    for _, i in scored[:2]:
+        fixed = alternatives[i]
+        if len(bounds) == 1:
+            r = minimize_scalar(lambda x: total([x], fixed), bounds=(0.0, 1.0), method="bounded",
+                                options={"xatol": 0.005, "maxiter": max_evaluations // 2})
+            u, value = np.array([r.x]), float(r.fun)
         else:
-            # small initial directions: a local refinement, not a search across the bounds
-            result = minimize(objective, u0, method="Powell", bounds=[(0, 1)] * len(params),
-                              options={"maxfev": budget, "xtol": 2e-3, "ftol": 1e-4,
-                                       "direc": np.eye(len(params)) * 0.05})
-            f, u = float(result.fun), np.asarray(result.x)
-        if f < best_f:
-            best_f, best_u = f, u
-    values = values_of(best_u)
-    parts = evaluator.misfit_parts(calibrated, candidate.settings(values, context))
-    return CandidateFit(candidate.mechanism, values, candidate.report_parameters(values, context), float(parts.total),
-                        penalised(parts.total, len(params)), evaluator.n_evaluations - start_evals, parts.as_dict())
+            r = minimize(lambda x: total(x, fixed), middle, method="Powell", bounds=[(0.0, 1.0)] * len(bounds),
+                         options={"maxfev": max_evaluations, "xtol": 0.005, "ftol": 1e-4})
+            u, value = np.asarray(r.x), float(r.fun)
+        if best is None or value < best[0]:
+            best = (value, u, fixed)
+        if len(alternatives) == 1:
+            break
+    value, u, fixed = best
+    values = {p.name: p.from_unit(x) for p, x in zip(bounds, u)}
+    precision = {}
+    for j, p in enumerate(bounds):
+        # curvature of the misfit in this parameter: the value moves by +-sigma where it rises by one floor
+        lo, hi = u.copy(), u.copy()
+        lo[j], hi[j] = max(u[j] - PRECISION_STEP_U, 0.0), min(u[j] + PRECISION_STEP_U, 1.0)
+        f_lo, f_hi = total(lo, fixed), total(hi, fixed)
+        h = 0.5 * (hi[j] - lo[j])
+        curvature = (f_lo - 2 * value + f_hi) / max(h, 1e-9) ** 2
+        if curvature > 0:
+            sigma_u = np.sqrt(problem.noise_floor / curvature)
+            precision[p.name] = abs(p.from_unit(min(u[j] + sigma_u, 1.0)) - p.from_unit(max(u[j] - sigma_u, 0.0))) / 2
+        else:
+            precision[p.name] = float("nan")
+    effects = candidate.effects(values, fixed)
+    parts = problem.parts(effects)
+    return CandidateFit(mechanism, float(parts["total"]), parts, dict(effects[0][1]), values, precision,
+                        candidate.n_parameters, problem.n_evaluations - start_evaluations, effects)
+
+
+def fit_one(job) -> CandidateFit:
+    """Process-pool entry: ``(mechanism, problem, max_evaluations)``."""
+    mechanism, problem, max_evaluations = job
+    return fit_candidate(mechanism, problem, max_evaluations)
 
 
 @dataclass
@@ -142,45 +149,37 @@ class Decision:
     reasons: dict
 
 
-SCORE_TIE_DIGITS = 5   # scores equal to the reported precision are a tie
-
-
-def rank(fits: list[CandidateFit], prior: dict[str, int] | None = None) -> list[CandidateFit]:
-    """Sorted by the penalised score; ``prior`` (mechanism -> rank, from the comparator's residuals) breaks ties only."""
-    prior = prior or {}
-    return sorted(fits, key=lambda f: (round(f.score, SCORE_TIE_DIGITS), prior.get(f.mechanism, len(prior)), f.score))
-
-
-def decide(fits: list[CandidateFit], fit_before: float, noise_floor: float, baseline_residual: float,
-           prior: dict[str, int] | None = None, baseline_with_effect: float | None = None,
-           baseline_noise_floor: float = 0.0) -> Decision:
-    """``baseline_with_effect``: the baseline's misfit with the best-ranked candidate's fitted effect added
-    to the calibrated model (rule 5); None leaves that rule out."""
-    ranked = rank(fits, prior)
-    best = ranked[0] if ranked else None
+def decide(fits: list[CandidateFit], fit_before: float, noise_floor: float, screening: dict) -> Decision:
+    """The significance rule: a mechanism is named only when its signature is present in the measured change,
+    the change exceeds sampling, its fit improves by MIN_IMPROVEMENT_FLOORS noise floors and halves the misfit,
+    and no other mechanism comes within MIN_MARGIN_FLOORS noise floors of it."""
+    reasons = {"noise_floor": round(noise_floor, 4), "fit_before": round(fit_before, 4),
+               "change_floors": round(fit_before / noise_floor, 2)}
+    if fit_before < MIN_CHANGE_FLOORS * noise_floor:
+        reasons["why"] = f"the measured change is {fit_before / noise_floor:.1f} noise floors: sampling explains it"
+        return Decision("none", None, reasons)
+    eligible = sorted((f for f in fits if screening.get(f.mechanism, {}).get("present")),
+                      key=lambda f: f.score(noise_floor))
+    if not eligible:
+        reasons["why"] = "no candidate with its signature present was fitted"
+        return Decision("none", None, reasons)
+    best = eligible[0]
+    improvement = fit_before - best.fit_after
+    reasons.update({"best": best.mechanism, "improvement_floors": round(improvement / noise_floor, 2),
+                    "after_over_before": round(best.fit_after / fit_before, 3)})
+    if len(eligible) > 1:
+        reasons["margin_floors"] = round((eligible[1].score(noise_floor) - best.score(noise_floor)) / noise_floor, 2)
+        reasons["runner_up"] = eligible[1].mechanism
     checks = {
-        "stands_out_of_noise": bool(fit_before > NOISE_FACTOR * noise_floor),
-        "exceeds_baseline_residual": bool(fit_before > baseline_residual + noise_floor),
-        "explains_the_excess": bool(best is not None and best.score <= MAX_SCORE_RATIO * fit_before
-                                    and fit_before - best.score >= MIN_EXPLAINED_SHARE * (fit_before - baseline_residual)),
-        "improvement_exceeds_noise": bool(best is not None and (fit_before - best.fit_after) > NOISE_FACTOR * noise_floor),
+        "signature_present": True,
+        "improves_by_floors": improvement >= MIN_IMPROVEMENT_FLOORS * noise_floor,
+        "halves_misfit": best.fit_after <= MAX_AFTER_OVER_BEFORE * fit_before,
+        "unambiguous": len(eligible) == 1 or reasons["margin_floors"] >= MIN_MARGIN_FLOORS,
     }
-    if baseline_with_effect is not None:
-        # a mechanism is what changed since the baseline: an effect that fits the baseline better too stands
-        # for a model-form difference present in both periods
-        checks["absent_from_baseline"] = bool(
-            baseline_with_effect > baseline_residual - NOISE_FACTOR * baseline_noise_floor)
-    reasons = {"checks": checks, "fit_before": fit_before, "noise_floor": noise_floor,
-               "baseline_residual": baseline_residual,
-               "best_score_ratio": (best.score / fit_before) if best and fit_before > 0 else None}
-    if baseline_with_effect is not None:
-        reasons.update(baseline_with_effect=baseline_with_effect, baseline_noise_floor=baseline_noise_floor)
-    if best is not None and all(checks.values()):
+    reasons["checks"] = checks
+    if all(checks.values()):
+        reasons["why"] = f"{best.mechanism}: every check of the rule holds"
         return Decision(best.mechanism, best, reasons)
+    failed = [k for k, v in checks.items() if not v]
+    reasons["why"] = f"{best.mechanism} ranks first but fails: {', '.join(failed)}"
     return Decision("none", None, reasons)
-
-
-def fit_one(args) -> CandidateFit:
-    """Picklable entry point for a process pool: (mechanism, evaluator, calibrated, context, max_evaluations)."""
-    mechanism, evaluator, calibrated, context, max_evaluations = args
-    return fit_candidate(CANDIDATES[mechanism], evaluator, calibrated, context, max_evaluations)

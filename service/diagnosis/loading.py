@@ -14,18 +14,20 @@ from pathlib import Path
 
 import numpy as np
 
-from service.exceptions import InvalidRequest
+from ingest.model import G0_M_PER_S2 as G
+from ingest.pipeline import process_file
+from ingest.reader import iter_blocks, read_installation
+from ingest.schema import ACCELERATION_TOPIC
+from ingest.synthetic import AccelerationSeries, PassageSpec, default_installation, make_recording, train_axle_positions_m
 
+from .change import WINDOW_S
+from .exceptions import DiagnosisInputError as InvalidRequest
 from .responses import ResponseSet
 
-ACCELERATION_TOPIC = "/esahm/acceleration"
-G = 9.80665
 
 
 def _acceleration_segments(path, installation) -> list[tuple[int, np.ndarray]]:
     """Contiguous vertical-acceleration segments: (first sample time ns, z m/s^2)."""
-    from ingest.reader import iter_blocks
-
     period_ns = 1e9 / installation.sample_rate_hz
     segments: list[tuple[int, list]] = []
     next_ns = None
@@ -41,11 +43,8 @@ def _acceleration_segments(path, installation) -> list[tuple[int, np.ndarray]]:
     return [(start, np.concatenate(parts)) for start, parts in segments]
 
 
-def responses_by_direction(path, window_s=(-0.005, 0.050)) -> dict[str, ResponseSet]:
+def responses_by_direction(path, window_s=WINDOW_S) -> dict[str, ResponseSet]:
     """The regular, unclipped wheels of one recording, one response set per direction of travel."""
-    from ingest.pipeline import process_file
-    from ingest.reader import read_installation
-
     result = process_file(path)
     installation = read_installation(path)
     rate = installation.sample_rate_hz
@@ -85,7 +84,7 @@ def _recording_files(directory) -> list[Path]:
     return files
 
 
-def load_directory(directory, window_s=(-0.005, 0.050)) -> ResponseSet:
+def load_directory(directory, window_s=WINDOW_S) -> ResponseSet:
     """All recordings of a folder: esahm/1 files (``*.mcap``) or saved response sets (``*.npz``), in the
     majority direction.
 
@@ -94,7 +93,7 @@ def load_directory(directory, window_s=(-0.005, 0.050)) -> ResponseSet:
     return load_files(_recording_files(directory), str(Path(directory)), window_s)
 
 
-def load_by_direction(files, label: str, window_s=(-0.005, 0.050)) -> dict[str, ResponseSet]:
+def load_by_direction(files, label: str, window_s=WINDOW_S) -> dict[str, ResponseSet]:
     """The regular, unclipped wheels of ``files``, one response set per direction of travel.
 
     Raises :class:`InvalidRequest` (naming ``label``) when there is no such
@@ -134,14 +133,14 @@ def load_by_direction(files, label: str, window_s=(-0.005, 0.050)) -> dict[str, 
     return by_direction
 
 
-def load_files(files, label: str, window_s=(-0.005, 0.050)) -> ResponseSet:
+def load_files(files, label: str, window_s=WINDOW_S) -> ResponseSet:
     """The regular, unclipped wheels of ``files`` as one response set of the majority direction
     (``load_by_direction``'s errors)."""
     return max(load_by_direction(files, label, window_s).values(), key=lambda s: s.n_wheels)
 
 
 def load_periods(baseline_files, recording_files, labels=("baseline period", "recordings period"),
-                 window_s=(-0.005, 0.050)) -> tuple[ResponseSet, ResponseSet]:
+                 window_s=WINDOW_S) -> tuple[ResponseSet, ResponseSet]:
     """(baseline, under test) in one direction of travel: the one both periods hold, with the most wheels on
     the side that has fewer.
 
@@ -166,7 +165,7 @@ def load_periods(baseline_files, recording_files, labels=("baseline period", "re
     return baseline[direction], under_test[direction]
 
 
-def load_period_directories(baseline_dir, recordings_dir, window_s=(-0.005, 0.050)) -> tuple[ResponseSet, ResponseSet]:
+def load_period_directories(baseline_dir, recordings_dir, window_s=WINDOW_S) -> tuple[ResponseSet, ResponseSet]:
     """``load_periods`` of two folders of recordings (each named in the errors)."""
     return load_periods(_recording_files(baseline_dir), _recording_files(recordings_dir),
                         (str(Path(baseline_dir)), str(Path(recordings_dir))), window_s)
@@ -184,9 +183,6 @@ def write_recording_from_responses(path, responses: ResponseSet, installation=No
     wheel is at its ``impact_x_m``; the wheels of a passage are one train
     (ingest.synthetic axle positions), each at its own speed.
     """
-    from ingest.synthetic import AccelerationSeries, PassageSpec, default_installation, make_recording, \
-        train_axle_positions_m
-
     installation = installation or default_installation(crossing_id=responses.crossing_id or "XO-PROOF")
     rate = installation.sample_rate_hz
     if rate != responses.sample_rate_hz:

@@ -1,44 +1,37 @@
-"""Before/after plots of a diagnosis: aligned history and global wavelet spectrum, mismatch highlighted."""
+"""The diagnosis' plot: the measured change against the model's change, without and with the named effect."""
 
 from __future__ import annotations
 
-import numpy as np
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (the backend is chosen before pyplot loads)
+import numpy as np  # noqa: E402
+
+from .change import ENVELOPE_SLICE_S, FREQUENCIES_HZ, WINDOW_S, Change  # noqa: E402
 
 
-def plot_before_after(measured, simulated_before, simulated_after, evaluator, report: dict, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    ms = evaluator.measured_summary
-    sb, sa = evaluator.summary(simulated_before), evaluator.summary(simulated_after)
-    w = ms.weights
-    t_ms = measured.time_s() * 1e3
-    f = ms.frequencies_hz
-    mean = lambda xs: np.average(np.array(xs), axis=0, weights=w)  # noqa: E731
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex="col")
-    mismatch = report["mismatch"]
-    for row, (sim, label) in enumerate([(sb, "before (calibrated model)"), (sa, f"after ({report['mechanism']})")]):
-        ax = axes[row, 0]
-        ax.plot(t_ms, mean(ms.mean_history_g), "k", lw=1.2, label="measured mean")
-        ax.plot(t_ms, mean(sim.mean_history_g), "tab:red", lw=1.0, label="simulated mean")
-        lo, hi = mismatch["time_s_after_impact"]
-        ax.axvspan(lo * 1e3, hi * 1e3, color="gold", alpha=0.3, label="located mismatch")
-        ax.set_ylabel("vertical acceleration (g)")
-        ax.set_title(f"aligned history, {label}")
+def plot_change(measured: Change, before: Change, after: Change | None, report: dict, path) -> None:
+    """PNG: pooled spectral change (dB) and envelope change (dB) of the measured period against the model's."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, group, x, label in ((axes[0], "gws", FREQUENCIES_HZ, "frequency (Hz)"),
+                                (axes[1], "envelope", None, "time after impact (ms)")):
+        d, s = measured.pooled(group)
+        x = x if x is not None else 1e3 * (WINDOW_S[0] + ENVELOPE_SLICE_S * (np.arange(d.size) + 0.5))
+        ax.fill_between(x, d - 2 * s, d + 2 * s, color="0.8", label="measured change +-2 se")
+        ax.plot(x, d, "k", lw=1.3, label="measured change")
+        ax.plot(x, before.pooled(group)[0], "tab:blue", lw=1.0, label="model, no effect")
+        if after is not None:
+            ax.plot(x, after.pooled(group)[0], "tab:red", lw=1.0, label=f"model with {report['mechanism']}")
+        if group == "gws":
+            ax.set_xscale("log")
+        ax.axhline(0, color="0.5", lw=0.5)
+        ax.set_xlabel(label)
+        ax.set_ylabel("change from the baseline (dB)")
         ax.legend(fontsize=8)
-        ax = axes[row, 1]
-        ax.loglog(f, mean(ms.mean_gws), "k", lw=1.2, label="measured")
-        ax.loglog(f, mean(sim.mean_gws), "tab:red", lw=1.0, label="simulated")
-        ax.axvspan(*mismatch["band_hz"], color="gold", alpha=0.3, label="located band")
-        ax.set_ylabel("global wavelet power (g^2)")
-        fit = report["fit"]["before"] if row == 0 else report["fit"]["after"]
-        ax.set_title(f"global wavelet spectrum, misfit {fit:.3f}")
-        ax.legend(fontsize=8)
-    axes[1, 0].set_xlabel("time after impact (ms)")
-    axes[1, 1].set_xlabel("frequency (Hz)")
-    fig.suptitle(f"{report.get('crossing_id', '')}: impacts at x = {mismatch['x_m'][0]:.3f}-{mismatch['x_m'][1]:.3f} m")
+    fit = report["fit"]
+    fig.suptitle(f"{report.get('crossing_id', '')}: {report['mechanism']}, misfit {fit['before']:.1f} -> "
+                 f"{fit['after']:.1f} (noise floor {fit['noise_floor']:.2f})")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

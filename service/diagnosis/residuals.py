@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from service.exceptions import InvalidRequest
+from .exceptions import DiagnosisInputError as InvalidRequest
 
 RESIDUAL_FIELDS = ("indicator", "measured", "simulated")
 

@@ -25,6 +25,7 @@ class ResponseSet:
     direction: str = "facing"
     crossing_id: str = ""
     sensor_x_m: float = 0.30      # the accelerometer's position on the crossing (recording-format.md accelerometer_x_m)
+    file_index: np.ndarray | None = None   # which recording each wheel came from (the split of the noise floor)
 
     def __post_init__(self):
         self.histories_g = np.atleast_2d(np.asarray(self.histories_g, float))
@@ -32,6 +33,8 @@ class ResponseSet:
         self.impact_g = np.asarray(self.impact_g, float)
         self.speed_kmh = np.asarray(self.speed_kmh, float)
         n = self.histories_g.shape[0]
+        if self.file_index is not None:
+            self.file_index = np.asarray(self.file_index, int)
         if not (self.impact_x_m.size == self.impact_g.size == self.speed_kmh.size == n):
             raise ValueError("histories_g, impact_x_m, impact_g and speed_kmh must have one entry per wheel")
 
@@ -47,7 +50,7 @@ class ResponseSet:
         index = np.asarray(index)
         return ResponseSet(self.histories_g[index], self.impact_x_m[index], self.impact_g[index], self.speed_kmh[index],
                            self.sample_rate_hz, self.pre_impact_samples, self.direction, self.crossing_id,
-                           self.sensor_x_m)
+                           self.sensor_x_m, None if self.file_index is None else self.file_index[index])
 
     def window(self, window_s: tuple) -> "ResponseSet":
         """The same wheels cut to ``window_s`` (s after impact); raises if the histories are shorter."""
@@ -58,21 +61,24 @@ class ResponseSet:
             raise ValueError(f"aligned histories cover {self.time_s()[0]:.4f}..{self.time_s()[-1]:.4f} s, "
                              f"the diagnosis needs {window_s[0]}..{window_s[1]} s")
         return ResponseSet(self.histories_g[:, start:self.pre_impact_samples + post], self.impact_x_m, self.impact_g,
-                           self.speed_kmh, self.sample_rate_hz, pre, self.direction, self.crossing_id, self.sensor_x_m)
+                           self.speed_kmh, self.sample_rate_hz, pre, self.direction, self.crossing_id, self.sensor_x_m,
+                           self.file_index)
 
     def save_npz(self, path) -> None:
         np.savez_compressed(path, histories_g=self.histories_g, impact_x_m=self.impact_x_m, impact_g=self.impact_g,
                             speed_kmh=self.speed_kmh, sample_rate_hz=self.sample_rate_hz,
                             pre_impact_samples=self.pre_impact_samples, direction=self.direction,
-                            crossing_id=self.crossing_id, sensor_x_m=self.sensor_x_m)
+                            crossing_id=self.crossing_id, sensor_x_m=self.sensor_x_m,
+                            file_index=self.file_index if self.file_index is not None else np.zeros(self.n_wheels, int))
 
     @classmethod
     def load_npz(cls, path) -> "ResponseSet":
         with np.load(path, allow_pickle=False) as d:
             # sets saved before the sensor's position was kept are of the default installation's 0.30 m
             sensor_x_m = float(d["sensor_x_m"]) if "sensor_x_m" in d.files else 0.30
+            file_index = d["file_index"] if "file_index" in d.files else None
             return cls(d["histories_g"], d["impact_x_m"], d["impact_g"], d["speed_kmh"], float(d["sample_rate_hz"]),
-                       int(d["pre_impact_samples"]), str(d["direction"]), str(d["crossing_id"]), sensor_x_m)
+                       int(d["pre_impact_samples"]), str(d["direction"]), str(d["crossing_id"]), sensor_x_m, file_index)
 
     @classmethod
     def concatenate(cls, sets: list["ResponseSet"]) -> "ResponseSet":
@@ -83,9 +89,16 @@ class ResponseSet:
                 raise ValueError("response sets differ in sample rate or window")
             if s.sensor_x_m != first.sensor_x_m:
                 raise ValueError(f"response sets of accelerometers at {first.sensor_x_m} m and {s.sensor_x_m} m")
+        # each set is one recording unless it says otherwise: its wheels keep their recording's number
+        file_index, offset = [], 0
+        for s in sets:
+            own = s.file_index if s.file_index is not None else np.zeros(s.n_wheels, int)
+            file_index.append(own + offset)
+            offset += int(own.max()) + 1 if own.size else 1
         return cls(np.concatenate([s.histories_g for s in sets]), np.concatenate([s.impact_x_m for s in sets]),
                    np.concatenate([s.impact_g for s in sets]), np.concatenate([s.speed_kmh for s in sets]),
-                   first.sample_rate_hz, first.pre_impact_samples, first.direction, first.crossing_id, first.sensor_x_m)
+                   first.sample_rate_hz, first.pre_impact_samples, first.direction, first.crossing_id, first.sensor_x_m,
+                   np.concatenate(file_index))
 
 
 def speed_bin_edges(speed_kmh: np.ndarray, max_bins: int = 3, min_wheels_per_bin: int = 8, min_relative_spread: float = 0.08) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""The ``diagnosis`` job of the service (service.jobs.registry): a plain function on a JSON payload."""
+"""The ``diagnosis`` job of the service (service.jobs.registry): a plain function on a JSON payload, composing
+the domain code of ``service.diagnosis``."""
 
 from __future__ import annotations
 
@@ -8,12 +9,11 @@ from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 
+from service.diagnosis.candidates import MECHANISMS
+from service.diagnosis.diagnose import diagnose
+from service.diagnosis.loading import load_periods
+from service.diagnosis.residuals import check_residuals, residuals_from_assessment_file
 from service.exceptions import InvalidRequest
-
-from .candidates import MECHANISMS
-from .diagnose import diagnose
-from .loading import load_periods
-from .residuals import check_residuals, residuals_from_assessment_file
 
 
 def candidate_mechanisms(profiles_path) -> tuple[str, ...]:
@@ -86,8 +86,8 @@ def run_diagnosis(payload: dict) -> dict:
     """``payload``: ``baseline`` and ``recordings`` (lists of esahm/1 file paths), optional ``profiles_path``,
     ``crossing`` ({"id", ...}), ``plot_path``, ``workers`` (default 2), the comparator's residuals
     (``residuals``, ``assessment`` or ``assessment_path``, see :func:`payload_residuals`), and for a quick
-    check a subset of ``mechanisms`` and smaller ``max_evaluations`` (per candidate, default 45) and
-    ``calibration_evaluations`` (default 150). Returns the diagnosis.md report."""
+    check a subset of ``mechanisms`` and smaller ``max_evaluations`` (per candidate, default 40) and
+    ``calibration_evaluations`` (default 60). Returns the diagnosis.md report."""
     crossing_id = (payload.get("crossing") or {}).get("id", "")
     baseline, under_test = load_periods(payload.get("baseline") or [], payload.get("recordings") or [])
     mechanisms = _mechanisms(payload)
@@ -96,8 +96,8 @@ def run_diagnosis(payload: dict) -> dict:
         report = diagnose(baseline, under_test, crossing_id or under_test.crossing_id, mechanisms=mechanisms,
                           executor=executor, plot_path=payload.get("plot_path"), residuals=residuals,
                           profiles=payload.get("profiles_path") or None,
-                          max_evaluations=int(payload.get("max_evaluations", 45)),
-                          calibration_evaluations=int(payload.get("calibration_evaluations", 150)))
+                          max_evaluations=int(payload.get("max_evaluations", 40)),
+                          calibration_evaluations=int(payload.get("calibration_evaluations", 60)))
     report["profiles"] = {"path": payload.get("profiles_path"), "id": payload.get("profiles_id"),
                           "note": "measured profiles given: the period under test runs on their contact tables (wear is background), "
                                   "rail_geometry_wear not a candidate"

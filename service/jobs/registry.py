@@ -8,7 +8,7 @@ in the service process: ``store(session, job, result) -> None``, replacing
 whatever an earlier attempt stored.
 
 The comparator and diagnosis parts provide ``service.jobs.assessment:run_assessment``
-and ``service.diagnosis.jobs:run_diagnosis``; until those modules exist such
+and ``service.jobs.diagnosis:run_diagnosis``; until those modules exist such
 jobs fail with a message that names the missing function.
 """
 
@@ -31,7 +31,7 @@ JOB_KINDS: dict[str, JobKind] = {
     "ingest": JobKind(run="service.jobs.tasks:ingest_recording", store="service.jobs.stores:store_ingest"),
     "simulation": JobKind(run="service.jobs.tasks:run_simulation"),
     "assessment": JobKind(run="service.jobs.assessment:run_assessment"),
-    "diagnosis": JobKind(run="service.diagnosis.jobs:run_diagnosis"),
+    "diagnosis": JobKind(run="service.jobs.diagnosis:run_diagnosis"),
 }
 
 

@@ -1,11 +1,11 @@
 """Where the diagnosis job fits its candidates: tasks of the Dask cluster it runs on, else a process pool
-(service/diagnosis/jobs.py, candidate_executor)."""
+(service/jobs/diagnosis.py, candidate_executor)."""
 
 import os
 
 import pytest
 
-from service.diagnosis.jobs import candidate_executor
+from service.jobs.diagnosis import candidate_executor
 
 
 def _square_with_pid(x):

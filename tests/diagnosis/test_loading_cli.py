@@ -4,18 +4,18 @@ import numpy as np
 import pytest
 
 from service.cli import main
-from service.diagnosis.jobs import run_diagnosis
+from service.jobs.diagnosis import run_diagnosis
 from service.diagnosis.loading import load_directory, write_recording_from_responses
 from service.diagnosis.proof import simulate_period
-from service.exceptions import InvalidRequest
+from service.diagnosis.exceptions import DiagnosisInputError as InvalidRequest
 
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     folder = tmp_path_factory.mktemp("recordings")
-    # the reduced model's histories: one clean impact per wheel, so the round trip checks the loading itself
-    # (the MBS puts a few far-off wheels' largest peak at the wing knuckle, where ingest's zone rule decides)
-    period = simulate_period(n_wheels=16, seed=5, window_s=(-0.008, 0.06), forward="reduced")
+    # the MBS's histories (proof.simulate_period): a few far-off wheels' largest peak lies at the wing knuckle,
+    # where ingest's zone rule decides, so the round trip asks most wheels, not all, to match
+    period = simulate_period(n_wheels=16, seed=5)
     write_recording_from_responses(folder / "a.mcap", period.subset(np.arange(8)), wheels_per_passage=8, seed=1)
     write_recording_from_responses(folder / "b.mcap", period.subset(np.arange(8, 16)), wheels_per_passage=4, seed=2)
     return folder, period
@@ -33,7 +33,7 @@ def test_recordings_round_trip_through_ingest(recorded):
     # ringing of the axle ahead (2.5 m, ~65 ms earlier) is still larger in this wheel's zone: real data do that too
     close = np.abs(loaded.impact_x_m[order] - period.impact_x_m[truth]) < 0.005
     assert close.mean() >= 0.85
-    w = period.window((-0.005, 0.05))
+    w = period.window((-0.005, 0.06))
     # the tails of the neighbouring axles of a bogie add to a history's first and last milliseconds
     correlations = [np.corrcoef(loaded.histories_g[i], w.histories_g[j])[0, 1] for i, j in zip(order[close], truth[close])]
     assert np.median(correlations) > 0.95 and min(correlations) > 0.6
@@ -62,8 +62,8 @@ def test_job_rejects_an_empty_period():
 def both_ways(tmp_path_factory):
     """A baseline run over mostly facing and a period under test mostly trailing (both hold some of each)."""
     root = tmp_path_factory.mktemp("both_ways")
-    facing = simulate_period(n_wheels=16, seed=6, window_s=(-0.008, 0.06), forward="reduced")
-    trailing = simulate_period(n_wheels=16, seed=7, window_s=(-0.008, 0.06), forward="reduced", direction="trailing")
+    facing = simulate_period(n_wheels=16, seed=6)
+    trailing = simulate_period(n_wheels=16, seed=7, direction="trailing")
     for name, (n_facing, n_trailing) in {"baseline": (12, 4), "under_test": (8, 16)}.items():
         (root / name).mkdir()
         write_recording_from_responses(root / name / "f.mcap", facing.subset(np.arange(n_facing)), seed=3)
@@ -82,7 +82,8 @@ def test_both_periods_are_taken_in_the_direction_they_share(both_ways):
     # ... the pair is compared in one direction: facing has min(12, 8) = 8 wheels, trailing min(4, 16) = 4
     baseline, under_test = load_period_directories(both_ways / "baseline", both_ways / "under_test")
     assert (baseline.direction, under_test.direction) == ("facing", "facing")
-    assert (baseline.n_wheels, under_test.n_wheels) == (12, 8)
+    # ingest may leave out a wheel whose largest peak it classes irregular (the MBS's far-off wheels)
+    assert 11 <= baseline.n_wheels <= 12 and 7 <= under_test.n_wheels <= 8
 
 
 def test_periods_without_a_shared_direction_are_refused(both_ways, capsys):
@@ -92,7 +93,7 @@ def test_periods_without_a_shared_direction_are_refused(both_ways, capsys):
     only_facing = both_ways / "only_facing"
     only_facing.mkdir()
     write_recording_from_responses(only_facing / "f.mcap",
-                                   simulate_period(n_wheels=8, seed=8, window_s=(-0.008, 0.06), forward="reduced"), seed=6)
+                                   simulate_period(n_wheels=8, seed=8), seed=6)
     code = main(["diagnose", "--baseline", str(only_facing), "--recordings", str(both_ways / "trailing_only"), "--json"])
     assert code == 2
     err = capsys.readouterr()
@@ -111,7 +112,7 @@ def two_sensors(tmp_path_factory):
     from ingest.synthetic import default_installation
 
     root = tmp_path_factory.mktemp("two_sensors")
-    period = simulate_period(n_wheels=8, seed=9, window_s=(-0.008, 0.06), forward="reduced")
+    period = simulate_period(n_wheels=8, seed=9)
     for name, x_m in {"at_030": 0.30, "at_060": 0.60}.items():
         (root / name).mkdir()
         write_recording_from_responses(root / name / "r.mcap", period, seed=7,

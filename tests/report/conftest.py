@@ -54,12 +54,12 @@ def report_doc():
 def _run_small_diagnosis(folder, effect, plot: bool) -> dict:
     """A real diagnosis job result: ``run_diagnosis`` on small simulated esahm/1 recordings (as tests/diagnosis
     makes them); two candidates and a small budget keep it at a few seconds."""
-    from service.diagnosis.jobs import run_diagnosis
+    from service.jobs.diagnosis import run_diagnosis
     from service.diagnosis.loading import write_recording_from_responses
     from service.diagnosis.proof import simulate_period
 
-    baseline = simulate_period(n_wheels=48, seed=21, window_s=(-0.008, 0.06), crossing_id="XO-TEST-1")
-    under_test = simulate_period(effect, n_wheels=48, seed=22, window_s=(-0.008, 0.06), crossing_id="XO-TEST-1")
+    baseline = simulate_period(n_wheels=48, seed=21, crossing_id="XO-TEST-1")
+    under_test = simulate_period(effect, n_wheels=48, seed=22, crossing_id="XO-TEST-1")
     write_recording_from_responses(folder / "baseline.mcap", baseline, seed=1)
     write_recording_from_responses(folder / "under_test.mcap", under_test, seed=2,
                                    start_time_ns=1_790_100_000_000_000_000)
@@ -73,15 +73,11 @@ def _run_small_diagnosis(folder, effect, plot: bool) -> dict:
 @pytest.fixture(scope="session")
 def diagnosis_result(tmp_path_factory):
     """Degraded pads (stiffness ratio 0.3) under test: the diagnosis names rail_pad_degradation; with its plot."""
-    from service.diagnosis.model import EffectSettings
-
     return _run_small_diagnosis(tmp_path_factory.mktemp("diagnosis"),
-                                EffectSettings(pad_stiffness_ratio=0.3, pad_x_m=(-0.35, 0.75)), plot=True)
+                                [("rail_pad_degradation", {"stiffness_ratio": 0.3, "x_m": (-0.35, 0.75)})], plot=True)
 
 
 @pytest.fixture(scope="session")
 def diagnosis_none_result(tmp_path_factory):
     """A healthy period under test: the significance rule answers none; no plot stored."""
-    from service.diagnosis.model import EffectSettings
-
-    return _run_small_diagnosis(tmp_path_factory.mktemp("diagnosis-none"), EffectSettings(), plot=False)
+    return _run_small_diagnosis(tmp_path_factory.mktemp("diagnosis-none"), [], plot=False)
