@@ -1,13 +1,14 @@
-"""Diagnosis benchmark (issue 7): 20 passages under test against 20 baseline passages, all seven candidates.
+"""Diagnosis benchmark (issue 16): 20 passages under test against 20 baseline passages, all seven candidates.
 
-    /work/venv/bin/python benchmarks/diagnose.py [--workers 2]
+    python benchmarks/diagnose.py [--workers 2]
 
 Writes 20 + 20 esahm/1 passages (8 axles each, a hanging sleeper hidden in
 the period under test), then times the whole ``shm diagnose`` path: reading
-and validating the recordings (ingest), calibration, locate, the seven
-candidate fits in a process pool, ranking and the report. Target: <= 120 s
-on two cores. The baseline figure measured in the same run is the cost of
-one model evaluation (one simulation of the diagnosis' wheel design plus
+and validating the recordings (ingest), screening, calibration, the seven
+candidate fits in a process pool (``fit_absent``: every candidate, whatever
+the screening says, the worst case), ranking and the report. Target: <= 120 s
+on two cores, goal 60 s. The baseline figure measured in the same run is the cost of
+one model evaluation (one simulation of the period under test's wheels plus
 the misfit), so the total is also given in evaluations.
 """
 
@@ -22,11 +23,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from service.diagnosis.calibrate import calibrate  # noqa: E402
-from service.diagnosis.diagnose import WINDOW_S, diagnose  # noqa: E402
-from service.diagnosis.evaluation import Evaluator  # noqa: E402
+from service.diagnosis.change import change_edges, wheel_features  # noqa: E402
+from service.diagnosis.diagnose import diagnose  # noqa: E402
+from service.diagnosis.forward import DEFAULT, Period, simulate  # noqa: E402
 from service.diagnosis.loading import load_directory, write_recording_from_responses  # noqa: E402
-from service.diagnosis.model import EffectSettings  # noqa: E402
 from service.diagnosis.proof import simulate_period  # noqa: E402
 
 PASSAGES = 20
@@ -36,8 +36,7 @@ TARGET_S = 120.0
 
 def write_period(folder: Path, effect, seed, speed_kmh):
     folder.mkdir(parents=True, exist_ok=True)
-    period = simulate_period(effect, n_wheels=PASSAGES * AXLES_PER_PASSAGE, speed_kmh=speed_kmh, seed=seed,
-                             window_s=(-0.008, 0.06))
+    period = simulate_period(effect, n_wheels=PASSAGES * AXLES_PER_PASSAGE, speed_kmh=speed_kmh, seed=seed)
     for k in range(PASSAGES):
         idx = np.arange(k * AXLES_PER_PASSAGE, (k + 1) * AXLES_PER_PASSAGE)
         write_recording_from_responses(folder / f"passage_{k:02d}.mcap", period.subset(idx),
@@ -50,28 +49,29 @@ def main():
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        write_period(tmp / "baseline", EffectSettings(), 211, (110.0, 150.0))
-        write_period(tmp / "test", EffectSettings(hanging_sleeper_x_m=0.3, hanging_gap_mm=0.8), 101, (100.0, 140.0))
+        write_period(tmp / "baseline", [], 211, (110.0, 150.0))
+        write_period(tmp / "test", [("hanging_sleeper", {"sleeper_x_m": 0.9, "gap_mm": 0.8})], 101, (100.0, 140.0))
 
         started = time.perf_counter()
         baseline = load_directory(tmp / "baseline")
         under_test = load_directory(tmp / "test")
         loaded_s = time.perf_counter() - started
         with ProcessPoolExecutor(args.workers) as pool:
-            report = diagnose(baseline, under_test, executor=pool)
+            report = diagnose(baseline, under_test, executor=pool, fit_absent=True)
         total_s = time.perf_counter() - started
 
-        evaluator = Evaluator.for_measured(under_test.window(WINDOW_S))
-        parameters = calibrate(baseline.window(WINDOW_S), max_evaluations=5).parameters
+        period = Period.of(under_test.speed_kmh, change_edges(under_test), under_test.direction, under_test.sensor_x_m)
+        simulate(period.cases, DEFAULT)   # contact tables built once, as in the diagnosis
         t0 = time.perf_counter()
         for _ in range(10):
-            evaluator.misfit(parameters)
+            wheel_features(simulate(period.cases, DEFAULT))
         evaluation_s = (time.perf_counter() - t0) / 10
 
     figures = {
         "passages": {"baseline": PASSAGES, "under_test": PASSAGES},
         "wheels": report["n_wheels"],
         "candidates": len(report["ranking"]),
+        "evaluations": report["n_evaluations"],
         "mechanism": report["mechanism"],
         "fit": {"before": report["fit"]["before"], "after": report["fit"]["after"]},
         "load_s": round(loaded_s, 2),

@@ -1,20 +1,9 @@
-"""Model-discrepancy diagnosis (diagnosis.md, docs/diagnosis.md).
+"""Differential model-discrepancy diagnosis (diagnosis.md, docs/diagnosis.md).
 
-Locates where recordings and the calibrated model differ (the model carrying
-the model-form discrepancy the calibration left on the baseline, so what is
-located is what changed since then), screens the seven mechanisms of
-diagnosis.md by their signatures, fits each as an effect of the project's
-MBS (``sim``), ranks them with a parameter penalty and answers ``none``
-unless one improves the fit significantly.
-
-Public surface:
-
-* :func:`service.diagnosis.diagnose.diagnose` ``(baseline, under_test, crossing_id, mechanisms, executor,
-  plot_path) -> dict``: the report of diagnosis.md, on :class:`~service.diagnosis.responses.ResponseSet`.
-* :func:`service.diagnosis.loading.load_directory` / ``load_files``: esahm/1 recordings -> ResponseSet.
-* :func:`service.diagnosis.jobs.run_diagnosis` ``(payload) -> dict``: the service's ``diagnosis`` job.
-* :mod:`service.diagnosis.residuals`: the comparator's residuals as mismatch indicators and a tie-only prior
-  (``diagnose(..., residuals=)``, payload ``residuals`` / ``assessment`` / ``assessment_path``).
-* :data:`service.diagnosis.candidates.MECHANISMS`: the seven mechanism ids.
-* :data:`service.diagnosis.metric.METRIC_NAME`: the misfit reported in ``fit.metric``.
+Compares the *change* from a baseline period to a period under test with the change the calibrated MBS
+(``sim``, ``forward.py``) predicts, screens every mechanism's signature in the measured change first
+(``screening.py``), fits the candidates whose signature is present with ``sim.effects`` and names one only
+when the significance rule holds (``fitting.decide``). Public surface: ``diagnose.diagnose``,
+``loading.load_period_directories``, ``candidates.MECHANISMS``, ``change.METRIC_NAME``. The service's job is
+``service.jobs.diagnosis.run_diagnosis``.
 """

@@ -84,7 +84,7 @@ def mismatch(change: Change, baseline: ResponseSet, under_test: ResponseSet) -> 
 def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = "", mechanisms=MECHANISMS,
              executor: Executor | None = None, max_evaluations: int = 40, calibration_evaluations: int = 60,
              plot_path=None, residuals: list[dict] | None = None, profiles=None,
-             progress: Callable[[str, int, int], None] | None = None) -> dict:
+             progress: Callable[[str, int, int], None] | None = None, fit_absent: bool = False) -> dict:
     """Diagnose the change from ``baseline`` to ``under_test`` (one crossing, direction and sensor); returns the
     diagnosis.md report.
 
@@ -92,7 +92,8 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     crossing-profiles/1 of the crossing under test (a path or the document): the period under test is simulated
     on their contact tables, so the wear is background. ``residuals``: the comparator's unexplained residuals
     of the crossing, reported under ``mismatch.indicators.comparator_residuals``. ``progress(step, done,
-    total)`` is told as the work advances (the CLI's progress display).
+    total)`` is told as the work advances (the CLI's progress display). ``fit_absent``: fit the candidates
+    whose signature is absent too (they are ranked, never named: the benchmark's worst case).
     """
     started = time.perf_counter()
     tell = progress or (lambda step, done, total: None)
@@ -117,8 +118,11 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     parts_before = problem.parts()
     fit_before = parts_before["total"]
 
-    to_fit = [m for m in mechanisms if screening.get(m, {}).get("present")
+    to_fit = [m for m in mechanisms if (fit_absent or screening.get(m, {}).get("present"))
               and not (m == "surface_irregularity" and not context["wavelength_m"])]
+    if fit_absent and not context["wavelength_m"] and "surface_irregularity" in mechanisms:
+        context["wavelength_m"] = 0.1   # no scan result to start from: the middle of seed 002's short waves
+        to_fit.append("surface_irregularity")
     tell("candidates", 0, len(to_fit))
     jobs = [(m, problem, max_evaluations) for m in to_fit]
     fits = []

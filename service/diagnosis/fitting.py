@@ -155,12 +155,14 @@ def decide(fits: list[CandidateFit], fit_before: float, noise_floor: float, scre
     and no other mechanism comes within MIN_MARGIN_FLOORS noise floors of it."""
     reasons = {"noise_floor": round(noise_floor, 4), "fit_before": round(fit_before, 4),
                "change_floors": round(fit_before / noise_floor, 2)}
-    if fit_before < MIN_CHANGE_FLOORS * noise_floor:
+    reasons["checks"] = {"change_exceeds_sampling": bool(fit_before >= MIN_CHANGE_FLOORS * noise_floor)}
+    if not reasons["checks"]["change_exceeds_sampling"]:
         reasons["why"] = f"the measured change is {fit_before / noise_floor:.1f} noise floors: sampling explains it"
         return Decision("none", None, reasons)
     eligible = sorted((f for f in fits if screening.get(f.mechanism, {}).get("present")),
                       key=lambda f: f.score(noise_floor))
     if not eligible:
+        reasons["checks"]["signature_present"] = False
         reasons["why"] = "no candidate with its signature present was fitted"
         return Decision("none", None, reasons)
     best = eligible[0]
@@ -171,10 +173,11 @@ def decide(fits: list[CandidateFit], fit_before: float, noise_floor: float, scre
         reasons["margin_floors"] = round((eligible[1].score(noise_floor) - best.score(noise_floor)) / noise_floor, 2)
         reasons["runner_up"] = eligible[1].mechanism
     checks = {
+        "change_exceeds_sampling": True,
         "signature_present": True,
-        "improves_by_floors": improvement >= MIN_IMPROVEMENT_FLOORS * noise_floor,
-        "halves_misfit": best.fit_after <= MAX_AFTER_OVER_BEFORE * fit_before,
-        "unambiguous": len(eligible) == 1 or reasons["margin_floors"] >= MIN_MARGIN_FLOORS,
+        "improves_by_floors": bool(improvement >= MIN_IMPROVEMENT_FLOORS * noise_floor),
+        "halves_misfit": bool(best.fit_after <= MAX_AFTER_OVER_BEFORE * fit_before),
+        "unambiguous": bool(len(eligible) == 1 or reasons["margin_floors"] >= MIN_MARGIN_FLOORS),
     }
     reasons["checks"] = checks
     if all(checks.values()):

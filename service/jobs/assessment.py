@@ -49,7 +49,7 @@ def run_assessment(payload: dict[str, Any]) -> dict[str, Any]:
 def latest_residuals(*, session, crossing_id: str) -> list[dict[str, Any]]:
     """The unexplained residuals of the crossing's newest done assessment (``[]`` without one).
 
-    For the diagnosis job's payload (``residuals``, service.diagnosis.jobs.run_diagnosis): the comparator's
+    For the diagnosis job's payload (``residuals``, service.jobs.diagnosis.run_diagnosis): the comparator's
     residuals then feed the diagnosis as mismatch indicators and a tie-only prior on the candidates.
     """
     from service.core.jobs import latest_done_jobs

@@ -163,21 +163,21 @@ def report_page(doc: dict) -> str:
 
 
 CHECK_TEXT = {   # service.diagnosis.fitting.decide, in words
-    "stands_out_of_noise": "the misfit before stands out of the noise floor (more than 3 noise floors)",
-    "exceeds_baseline_residual": "the misfit before exceeds what the calibration left on the baseline plus one noise floor",
-    "explains_the_excess": "the best candidate removes at least half of that excess and a tenth of the misfit",
-    "improvement_exceeds_noise": "the drop of the misfit exceeds 3 noise floors",
+    "change_exceeds_sampling": "the measured change exceeds sampling (at least 3 noise floors)",
+    "signature_present": "the mechanism's signature is present in the measured change (screening)",
+    "improves_by_floors": "the drop of the misfit exceeds 3 noise floors",
+    "halves_misfit": "the fitted effect explains at least half of the measured change (fit after at most half of before)",
+    "unambiguous": "no other mechanism comes within 3 noise floors of it",
 }
 
 
 def _significance_text(diagnosis: dict) -> str:
     sig = diagnosis.get("significance") or {}
     checks = sig.get("checks") or {}
-    numbers = (f"fit before {_num(sig.get('fit_before'))}, noise floor {_num(sig.get('noise_floor'), 4)}, "
-               f"calibration residual on the baseline {_num(sig.get('baseline_residual'))}")
+    numbers = f"fit before {_num(sig.get('fit_before'))}, noise floor {_num(sig.get('noise_floor'), 4)}"
     failed = [CHECK_TEXT.get(k, k) for k, ok in checks.items() if not ok]
     if diagnosis.get("mechanism") == "none":
-        why = "; ".join(escape(t) for t in failed) or "no candidate was fitted"
+        why = "; ".join(escape(t) for t in failed) or escape(str(sig.get("why") or "no candidate was fitted"))
         return f"No mechanism improves the fit significantly. Not met: {why} ({numbers})."
     return f"Significant: all {len(checks)} checks of the rule met ({numbers})."
 
@@ -231,7 +231,7 @@ def diagnosis_section(diagnosis: dict | None, crossing_id: str) -> str:
     fed = (m.get("indicators") or {}).get("comparator_residuals") or {}
     if fed:
         items = "".join(f"<li><code>{escape(k)}</code>: {escape(str(v.get('text') or v))}</li>" for k, v in fed.items())
-        out.append(f"<p>Comparator residuals taken as a prior (screened first, break ties):</p><ul>{items}</ul>")
+        out.append(f"<p>The comparator's unexplained residuals for this crossing:</p><ul>{items}</ul>")
     out.append(_diagnosis_plot(diagnosis.get("plot")))
     return "".join(out)
 

@@ -72,7 +72,8 @@ def _run_small_diagnosis(folder, effect, plot: bool) -> dict:
 
 @pytest.fixture(scope="session")
 def diagnosis_result(tmp_path_factory):
-    """Degraded pads (stiffness ratio 0.3) under test: the diagnosis names rail_pad_degradation; with its plot."""
+    """Degraded pads (stiffness ratio 0.3) under test, with its plot (the differential rule declines this small
+    in-sample case: docs/diagnosis.md)."""
     return _run_small_diagnosis(tmp_path_factory.mktemp("diagnosis"),
                                 [("rail_pad_degradation", {"stiffness_ratio": 0.3, "x_m": (-0.35, 0.75)})], plot=True)
 

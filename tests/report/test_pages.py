@@ -51,8 +51,9 @@ def test_diagnosis_section_shows_the_stored_diagnosis(report_doc, diagnosis_resu
     fit = diagnosis_result["fit"]
     assert f"{fit['before']:.3f}</strong> \u2192 after <strong>{fit['after']:.3f}" in section
     assert fit["metric"] in section
-    lo, hi = diagnosis_result["mismatch"]["band_hz"]
-    assert f"{lo:.0f}\u2013{hi:.0f} Hz" in section
+    if diagnosis_result["mismatch"]["band_hz"]:
+        lo, hi = diagnosis_result["mismatch"]["band_hz"]
+        assert f"{lo:.0f}\u2013{hi:.0f} Hz" in section
     assert section.count('<img class="diagnosis-plot"') == 1 and "data:image/png;base64," in section
     for name in diagnosis_result["parameters"]:
         assert f"<code>{name}</code>" in section
