@@ -33,6 +33,7 @@ CALIBRATED = (
     FittedParameter("geometry_shift_m", (-0.15, 0.25), "m"),
     FittedParameter("lateral_std_mm", (0.3, 10.0), "mm", log_scale=True),
 )
+BOUNDS = {p.name: p.bounds for p in CALIBRATED}
 # the impact location's error that the report calls large: a quarter of a typical fatigue area (seed 000
 # section 3.2: 0.221-0.249 m, 28 mm), so the model's impacts sit outside the measured core
 LOCATION_WARNING_MM = 7.0
@@ -96,8 +97,8 @@ def calibrate(baseline: ResponseSet, base: CalibratedCrossing = DEFAULT, max_eva
         shift = (np.median(measured.impact_x_mm) - np.median(s.impact_x_mm)) / 1000
         spread_m = np.subtract(*np.percentile(measured.impact_x_mm, [75, 25]))
         spread_s = max(np.subtract(*np.percentile(s.impact_x_mm, [75, 25])), 1.0)
-        start = replace(start, geometry_shift_m=float(np.clip(start.geometry_shift_m + shift, -0.15, 0.25)),
-                        lateral_std_mm=float(np.clip(start.lateral_std_mm * spread_m / spread_s, 0.3, 10.0)))
+        start = replace(start, geometry_shift_m=float(np.clip(start.geometry_shift_m + shift, *BOUNDS["geometry_shift_m"])),
+                        lateral_std_mm=float(np.clip(start.lateral_std_mm * spread_m / spread_s, *BOUNDS["lateral_std_mm"])))
 
     def objective(u):
         crossing = replace(start, **{p.name: p.from_unit(x) for p, x in zip(CALIBRATED, u)})
@@ -106,8 +107,9 @@ def calibrate(baseline: ResponseSet, base: CalibratedCrossing = DEFAULT, max_eva
     u0 = np.array([p.to_unit(getattr(start, p.name)) for p in CALIBRATED])
     result = minimize(objective, u0, method="Powell", bounds=[(0, 1)] * len(CALIBRATED),
                       options={"maxfev": max_evaluations, "xtol": 1e-3, "ftol": 1e-4})
-    best_u = result.x if result.fun <= objective(u0) else u0
-    crossing = replace(start, **{p.name: p.from_unit(x) for p, x in zip(CALIBRATED, best_u)})
+    # Powell keeps the best point it evaluated, the start included
+    crossing = replace(start, **{p.name: p.from_unit(x) for p, x in zip(CALIBRATED, result.x)})
     s = simulated(crossing)
-    return Calibration(crossing, shape_misfit(measured, s)["total"], shape_misfit(measured, s), n_evaluations,
+    parts = shape_misfit(measured, s)
+    return Calibration(crossing, parts["total"], parts, n_evaluations,
                        float(np.median(s.impact_x_mm)) / 1000, float(np.median(measured.impact_x_mm)) / 1000)

@@ -35,10 +35,10 @@ WEAR_HALF_LENGTH_M = 0.15                     # worn length either side of the f
 class Candidate:
     mechanism: str
     fitted: tuple            # FittedParameter, in the effect's units
-    # discrete alternatives scanned before the continuous fit (e.g. which sleeper), as fixed-parameter dicts
-    n_parameters: int
+    n_parameters: int        # counted by the score's penalty, a discrete choice (which sleeper) included
 
     def alternatives(self, context: dict) -> list[dict]:
+        """The discrete alternatives scanned before the continuous fit (e.g. which sleeper), as fixed parameters."""
         if self.mechanism == "hanging_sleeper":
             return [{"sleeper_x_m": float(x)} for x in sleeper_positions()]
         if self.mechanism == "rail_pad_degradation":
@@ -64,10 +64,7 @@ class Candidate:
         return self.fitted
 
     def effects(self, values: dict, fixed: dict) -> list[tuple[str, dict]]:
-        params = {**fixed, **values}
-        if self.mechanism == "surface_irregularity":
-            params.setdefault("amplitude_mm", 0.05)
-        return [(self.mechanism, params)]
+        return [(self.mechanism, {**fixed, **values})]
 
 
 def sleeper_positions() -> np.ndarray:

@@ -80,7 +80,6 @@ class Stats:
 
     mean: dict
     se: dict
-    n: int
 
 
 def _location(x_mm: np.ndarray) -> np.ndarray:
@@ -102,7 +101,7 @@ def stats(features: WheelFeatures) -> Stats:
     resampled = features.impact_x_mm[rng.integers(0, n, size=(BOOTSTRAP_RESAMPLES, n))]
     # 1 mm: the inductive sensors' timing scatter (docs/ingest.md accuracy), so a tight cluster is not exact
     se["location"] = np.maximum(_location(resampled).std(axis=0, ddof=1), 1.0)
-    return Stats(mean, se, n)
+    return Stats(mean, se)
 
 
 @dataclass

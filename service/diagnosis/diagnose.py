@@ -24,7 +24,7 @@ import numpy as np
 
 from .calibrate import calibrate
 from .candidates import MECHANISMS
-from .change import (FREQUENCIES_HZ, METRIC_NAME, WINDOW_S, Change, change_edges, misfit_parts, noise_floor,
+from .change import (FREQUENCIES_HZ, METRIC_NAME, WINDOW_S, Change, change_edges, noise_floor,
                      wheel_features)
 from .exceptions import DiagnosisInputError
 from .fitting import Decision, Problem, decide, fit_one
@@ -114,7 +114,7 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     test_period = Period.of(under_test.speed_kmh, edges, under_test.direction, under_test.sensor_x_m)
     context = {"impact_x_m": float(np.median(baseline.impact_x_m)), "lateral_std_mm": crossing.lateral_std_mm,
                "wavelength_m": (screening["surface_irregularity"].get("peaks") or [{}])[0].get("wavelength_m")}
-    problem = Problem(measured, simulated_baseline, test_period, crossing_under_test, floor, context)
+    problem = Problem.build(measured, simulated_baseline, test_period, crossing_under_test, floor, context)
     parts_before = problem.parts()
     fit_before = parts_before["total"]
 
@@ -167,7 +167,7 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
         from .plots import plot_change
 
         effects = decision.accepted.effects if decision.accepted is not None else []
-        plot_change(measured, problem.simulated_change(), problem.simulated_change(effects) if effects else None,
+        plot_change(measured, problem.no_effect, problem.simulated_change(effects) if effects else None,
                     report, plot_path)
         report["plot"] = str(plot_path)
     return report

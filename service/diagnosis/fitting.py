@@ -35,19 +35,27 @@ class Problem:
     crossing: CalibratedCrossing       # the model under test (with measured profiles when given)
     noise_floor: float
     context: dict
-    n_evaluations: int = 0
-    # the simulated change's standard errors, from the no-effect simulation and then held: a candidate must
-    # not widen its own tolerance by scattering its wheels
-    simulated_se: list | None = None
+    # the model's change without any effect; its standard errors are every simulated change's: a candidate
+    # must not widen its own tolerance by scattering its wheels
+    no_effect: Change
+    n_evaluations: int = 1
+
+    @classmethod
+    def build(cls, measured: Change, simulated_baseline: WheelFeatures, period: Period, crossing: CalibratedCrossing,
+              noise_floor: float, context: dict) -> "Problem":
+        """The problem with its no-effect change simulated (one evaluation)."""
+        simulated = wheel_features(simulate(period.cases, crossing))
+        no_effect = Change.between(simulated_baseline, simulated, measured.edges)
+        no_effect.se = paired_standard_errors(simulated_baseline, simulated, measured.edges, period.wheels_per_group)
+        return cls(measured, simulated_baseline, period, crossing, noise_floor, context, no_effect)
 
     def simulated_change(self, effects=()) -> Change:
+        if not effects:
+            return self.no_effect
         self.n_evaluations += 1
         simulated = wheel_features(simulate(self.period.cases, self.crossing, effects))
         change = Change.between(self.simulated_baseline, simulated, self.measured.edges)
-        if self.simulated_se is None:
-            self.simulated_se = paired_standard_errors(self.simulated_baseline, simulated, self.measured.edges,
-                                                       self.period.wheels_per_group)
-        change.se = self.simulated_se
+        change.se = self.no_effect.se
         return change
 
     def parts(self, effects=()) -> dict:

@@ -25,6 +25,7 @@ import json
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import norm
 
 from ingest.impacts import CROSSING_ZONE_M
 from ingest.model import G0_M_PER_S2 as G
@@ -33,7 +34,7 @@ from sim.montecarlo import run_batched
 from sim.parameters import get_parameters
 from sim.simulation import SimulationOptions, build_case
 
-from .responses import ResponseSet
+from .responses import ResponseSet, bin_index
 
 PARAMETER_SET = "Wei2020_VIRM_54E1"
 _SET = get_parameters(PARAMETER_SET)
@@ -176,23 +177,14 @@ class Period:
     (common random numbers: a change between two simulations is the parameters', not the draws')."""
 
     cases: WheelCases
-    group_speed_kmh: np.ndarray
     wheels_per_group: int
 
     @classmethod
     def of(cls, speed_kmh, edges, direction: str, sensor_x_m: float, wheels_per_group: int = 12) -> "Period":
-        from scipy.stats import norm
-
         speed_kmh = np.asarray(speed_kmh, float)
-        groups = np.clip(np.searchsorted(edges, speed_kmh, side="right") - 1, 0, len(edges) - 2)
+        groups = bin_index(speed_kmh, edges)
         lateral = norm.ppf((np.arange(wheels_per_group) + 0.5) / wheels_per_group)
-        speeds, draws, medians = [], [], []
-        for b in range(len(edges) - 1):
-            sel = groups == b
-            median = float(np.round(np.median(speed_kmh[sel]), 1)) if sel.any() else float("nan")
-            medians.append(median)
-            if sel.any():
-                speeds.append(np.full(wheels_per_group, median))
-                draws.append(lateral)
-        return cls(WheelCases(np.concatenate(speeds), np.concatenate(draws), direction, sensor_x_m),
-                   np.asarray(medians), wheels_per_group)
+        speeds = [np.full(wheels_per_group, float(np.round(np.median(speed_kmh[groups == b]), 1)))
+                  for b in range(len(edges) - 1) if np.any(groups == b)]
+        return cls(WheelCases(np.concatenate(speeds), np.tile(lateral, len(speeds)), direction, sensor_x_m),
+                   wheels_per_group)

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from .change import FREQUENCIES_HZ, Change
-from .responses import ResponseSet
+from .responses import ResponseSet, bin_index
 from .spectra import wavelet_power
 
 SIGNIFICANT_Z = 3.0
@@ -142,7 +142,7 @@ def speed_scan(under_test: ResponseSet, baseline: ResponseSet | None = None) -> 
     p_value = float((1 + np.sum(null >= observed)) / (1 + PERMUTATIONS))
     wavelength = _refined_peak(scan, k)
     edges = np.quantile(speed, [0, 1 / 3, 2 / 3, 1])
-    groups = np.clip(np.searchsorted(edges, speed, side="right") - 1, 0, 2)
+    groups = bin_index(speed, edges)
     speeds_kmh = [float(np.median(speed[groups == b])) for b in range(3) if np.any(groups == b)]
     peaks, exponent = _peaks_per_group(residual, speed, groups, wavelength)
     new = True

@@ -2,7 +2,6 @@
 significance rule, and the metric cancelling a model-form difference (docs/diagnosis.md)."""
 
 import numpy as np
-import pytest
 
 from service.diagnosis.change import Change, change_edges, misfit, noise_floor, wheel_features
 from service.diagnosis.diagnose import diagnose
