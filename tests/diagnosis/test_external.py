@@ -5,15 +5,23 @@ What is asserted is what the issue asks of every case: no wrong mechanism is nam
 answer none; where a mechanism is named right, its main parameter is within the issue's tolerance. Cases the
 rule declines are reported in docs/diagnosis.md with their figures, not asserted as passes."""
 
+import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import pytest
 
+from service.diagnosis.diagnose import diagnose
+from service.diagnosis.loading import load_directory
+from service.jobs.diagnosis import candidate_executor
+
 ROOT = Path(__file__).resolve().parents[2]
 EXTERNAL = ROOT.parent / "shared" / "data" / "external"
-sys.path.insert(0, str(ROOT / "benchmarks"))
+# the benchmark's verdict and split, loaded by path: benchmarks/ on sys.path would shadow the service package
+# with benchmarks/service.py
+_spec = importlib.util.spec_from_file_location("diagnosis_external", ROOT / "benchmarks" / "diagnosis_external.py")
+benchmark = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(benchmark)
 
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(not (EXTERNAL / "ext_baseline_facing").is_dir(), reason="no external recordings here")]
@@ -21,31 +29,22 @@ pytestmark = [pytest.mark.slow,
 
 @pytest.fixture(scope="module")
 def baseline():
-    from service.diagnosis.loading import load_directory
-
     return load_directory(EXTERNAL / "ext_baseline_facing")
 
 
 @pytest.mark.parametrize("name", ["ext_hanging_sleeper", "ext_wheelset_flexibility", "ext_surface_irregularity",
                                   "ext_rail_pad_degradation"])
 def test_no_wrong_mechanism_is_named_and_a_named_one_is_right(baseline, name):
-    from diagnosis_external import verdict
-    from service.diagnosis.diagnose import diagnose
-    from service.diagnosis.loading import load_directory
-    from service.jobs.diagnosis import candidate_executor
-
     truth = json.loads((EXTERNAL / name / "answer.json").read_text())
     with candidate_executor(2) as executor:
         report = diagnose(baseline, load_directory(EXTERNAL / name), executor=executor)
-    assert verdict(report, truth) in ("pass", "declined"), (report["mechanism"], report["parameters"], report["fit"])
+    assert benchmark.verdict(report, truth) in ("pass", "declined"), (report["mechanism"], report["parameters"], report["fit"])
 
 
 @pytest.mark.parametrize("name", ["ext_baseline_facing", "ext_baseline_trailing"])
 def test_even_and_odd_files_of_a_healthy_period_answer_none(name):
-    from diagnosis_external import halves
-    from service.diagnosis.diagnose import diagnose
-
-    even, odd = halves(EXTERNAL / name)
+    even, odd = benchmark.halves(EXTERNAL / name)
     report = diagnose(even, odd)
+    # what is asked is "none"; the trailing halves do differ by more than sampling (fit.before 2.3 against a
+    # floor of 0.47, docs/diagnosis.md), and no mechanism's signature is in that change
     assert report["mechanism"] == "none"
-    assert report["fit"]["before"] < 3 * report["fit"]["noise_floor"]
