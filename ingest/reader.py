@@ -53,6 +53,14 @@ MAGIC = b"\x89MCAP0\r\n"
 MAX_RECORD_BYTES = 64 << 20
 #: Largest uncompressed chunk the reader accepts (bytes), checked before allocation.
 MAX_CHUNK_UNCOMPRESSED_BYTES = 64 << 20
+#: Largest MCAP header record (bytes): it holds two short strings (profile, library).
+MAX_HEADER_BYTES = 64 << 10
+#: Most bytes a whole file may decompress to: 8x the default upload limit (the
+#: sample and external recordings decompress to 1.06-3.8x their size).
+MAX_DECOMPRESSED_BYTES = 16 << 30
+#: Most a file may decompress to per byte of file, beyond one chunk's worth
+#: (float32 sensor data does not compress 50-fold; zeros compress ~10000-fold).
+MAX_DECOMPRESSION_RATIO = 50
 
 REQUIRED_KEYS = (
     "format", "crossing_id", "sample_rate_hz", "accelerometer_x_m", "accelerometer_range_g",
@@ -178,6 +186,8 @@ def read_installation(source) -> Installation:
             if not header_seen:
                 if opcode != Opcode.HEADER:
                     raise RecordingError(name, rules.NOT_MCAP, "first record is not an MCAP header")
+                if length > MAX_HEADER_BYTES:
+                    raise RecordingError(name, rules.HEADER_TOO_LARGE, f"{length} bytes, limit {MAX_HEADER_BYTES}")
                 header = Header.read(ReadDataStream(io.BytesIO(stream.read(length))))
                 if header.profile != "":
                     raise RecordingError(name, rules.PROFILE, f"profile is {header.profile!r}")
@@ -315,12 +325,35 @@ def _zstd_decompressor():
     return context
 
 
-def _decompress(name: str, chunk: Chunk) -> bytes:
+class _DecompressionBudget:
+    """What one file may still decompress to, charged with each chunk's declared
+    size before it is decompressed (``_decompress`` holds a chunk to that size), so
+    a crafted file is refused before the work, not after."""
+
+    def __init__(self, name: str, file_bytes: int):
+        self._name = name
+        self._limit = min(MAX_DECOMPRESSED_BYTES,
+                          MAX_CHUNK_UNCOMPRESSED_BYTES + MAX_DECOMPRESSION_RATIO * file_bytes)
+        self._file_bytes = file_bytes
+        self._total = 0
+
+    def charge(self, declared: int) -> None:
+        self._total += declared
+        if self._total > self._limit:
+            raise RecordingError(
+                self._name, rules.DECOMPRESSED_TOO_LARGE,
+                f"chunks declare {self._total} bytes or more from a file of {self._file_bytes}; limit "
+                f"min({MAX_DECOMPRESSED_BYTES}, {MAX_CHUNK_UNCOMPRESSED_BYTES} + {MAX_DECOMPRESSION_RATIO} x file size)")
+
+
+def _decompress(name: str, chunk: Chunk, budget: _DecompressionBudget | None = None) -> bytes:
     declared = chunk.uncompressed_size
     if declared > MAX_CHUNK_UNCOMPRESSED_BYTES:
         raise RecordingError(name, rules.CHUNK_TOO_LARGE, f"{declared} bytes declared, limit {MAX_CHUNK_UNCOMPRESSED_BYTES}")
     compression = chunk.compression
     if compression:
+        if budget is not None:
+            budget.charge(declared)
         keep_freed_chunk_buffers()  # the next chunk's buffer reuses this one's pages
     try:
         if compression == "":
@@ -894,6 +927,7 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
         stream.seek(0)
         size = _size(stream)
         stream.seek(8)  # read_installation checked the magic and the record lengths
+        budget = _DecompressionBudget(name, size)
         while True:
             head = stream.read(9)
             if len(head) < 9:
@@ -903,7 +937,7 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
                 raise RecordingError(name, rules.TRUNCATED, f"record of {length} bytes")
             if opcode == Opcode.CHUNK:
                 record_start = stream.tell() - 9
-                yield from chunk_records(_decompress(name, _read_chunk(name, stream.read(length))))
+                yield from chunk_records(_decompress(name, _read_chunk(name, stream.read(length)), budget))
                 if isinstance(stream, _MappedFile):
                     stream.release_before(record_start)
             elif opcode == Opcode.MESSAGE:
