@@ -139,7 +139,7 @@ def main() -> int:
               f"{rest_mb / throughput_s:.1f} MB/s)")
         print(f"overhead ratio vs shm ingest (same files, pro rata): {throughput_s / cli_rest_s:.2f}x; "
               f"vs process_file alone: {throughput_s / rest_pipeline_s:.2f}x")
-        health = httpx.get(f"{server.url}{API}/health").json()
+        health = httpx.get(f"{server.url}{API}/health", headers=auth(ADMIN_KEY)).json()
         print(f"(database {health['database_dialect']}, executor {health['executor']})")
     finally:
         server.stop()

@@ -34,6 +34,9 @@ class Settings(BaseSettings):
         default=3, ge=1, description="a job interrupted or failed by a crash is retried up to this many attempts"
     )
     log_level: str = Field(default="INFO", description="level of the JSON log lines on stderr")
+    metrics_public: bool = Field(
+        default=False, description="serve /metrics without a key (default: any valid key; for a scraper on a private network)"
+    )
     run_schedules: bool = Field(default=True, description="run the APScheduler schedules in this process")
 
     @property

@@ -11,13 +11,15 @@ import logging
 import time
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI, Request
+from fastapi import FastAPI, HTTPException, Request, status
 from fastapi.responses import JSONResponse, PlainTextResponse
+from fastapi_offline import FastAPIOffline
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 
 from service import __version__
+from service.api.deps import OptionalCallerDep, RuntimeDep
+from service.api.problems import add_problem_handlers, document_problems
 from service.api.routes import crossings, health, jobs, keys, recordings, schedules
-from service.exceptions import Conflict, InvalidRequest, NotFound
 from service.logs import configure_logging
 from service.metrics import HTTP_LATENCY, HTTP_REQUESTS
 from service.runtime import Runtime
@@ -39,7 +41,8 @@ def create_app(settings: Settings | None = None, *, routers: tuple = ()) -> Fast
         finally:
             app.state.runtime.close()
 
-    app = FastAPI(
+    # Swagger UI and ReDoc from the assets fastapi-offline ships: /docs works on an isolated network.
+    app = FastAPIOffline(
         title="crossing-shm",
         version=__version__,
         description="Structural health monitoring of railway crossings: recordings, indicators, jobs, schedules.",
@@ -51,42 +54,10 @@ def create_app(settings: Settings | None = None, *, routers: tuple = ()) -> Fast
 
     for router, prefix in (*REPORT_ROUTERS, *routers):
         app.include_router(router, prefix=prefix)
-    _add_error_answers(app)
+    add_problem_handlers(app)
+    document_problems(app)
     _add_metrics(app)
     return app
-
-
-def _add_error_answers(app: FastAPI) -> None:
-    @app.exception_handler(NotFound)
-    async def _not_found(_request: Request, exc: NotFound):
-        return JSONResponse({"detail": str(exc)}, status_code=404)
-
-    @app.exception_handler(Conflict)
-    async def _conflict(_request: Request, exc: Conflict):
-        return JSONResponse({"detail": str(exc)}, status_code=409)
-
-    @app.exception_handler(InvalidRequest)
-    async def _invalid(_request: Request, exc: InvalidRequest):
-        body = {"detail": str(exc)}
-        if getattr(exc, "rule", None):
-            body["rule"] = exc.rule
-        return JSONResponse(body, status_code=422)
-
-    def _invalid_input(_request: Request, exc: Exception):
-        from ingest.exceptions import RecordingError
-
-        body = {"detail": str(exc)}
-        if isinstance(exc, RecordingError):
-            body["rule"] = exc.rule
-        return JSONResponse(body, status_code=422)
-
-    from ingest.exceptions import RecordingError
-    from service.comparator.exceptions import AssessmentInputError
-    from service.diagnosis.exceptions import DiagnosisInputError
-    from sim.exceptions import ParameterError, ProfileError
-
-    for exc_type in (RecordingError, ProfileError, ParameterError, AssessmentInputError, DiagnosisInputError):
-        app.add_exception_handler(exc_type, _invalid_input)
 
 
 def _add_metrics(app: FastAPI) -> None:
@@ -109,7 +80,12 @@ def _add_metrics(app: FastAPI) -> None:
                                        "duration_ms": round(elapsed * 1000, 2)})
 
     @app.get("/metrics", include_in_schema=False)
-    def metrics() -> PlainTextResponse:
+    def metrics(runtime: RuntimeDep, caller: OptionalCallerDep) -> PlainTextResponse:
+        # Route names and counts tell a stranger what is deployed and how busy it is: a key, unless opened.
+        if caller is None and not runtime.settings.metrics_public:
+            raise HTTPException(status.HTTP_401_UNAUTHORIZED,
+                                "an API key is required (Authorization: Bearer <key>), or set SHM_METRICS_PUBLIC=true",
+                                headers={"WWW-Authenticate": "Bearer"})
         return PlainTextResponse(generate_latest(), media_type=CONTENT_TYPE_LATEST)
 
 

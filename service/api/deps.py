@@ -64,6 +64,20 @@ def current_caller(
     return caller
 
 
+def optional_caller(
+    runtime: RuntimeDep, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
+) -> Caller | None:
+    """The caller when a valid key is presented, else None (for the few answers that are open but say more to a key)."""
+    if credentials is None or credentials.scheme.lower() != "bearer" or not credentials.credentials:
+        return None
+    with runtime.db.read_session() as session:
+        row = authenticate(session=session, key=credentials.credentials)
+        return None if row is None else Caller(key_id=row.id, role=row.role)
+
+
+OptionalCallerDep = Annotated[Caller | None, Depends(optional_caller)]
+
+
 def _require(required: str):
     def dependency(caller: Annotated[Caller, Depends(current_caller)]) -> Caller:
         if not role_allows(caller.role, required):

@@ -161,7 +161,7 @@ def test_whole_flow(tmp_path, database_url):
         assert [j["id"] for j in client.get(f"{API}/jobs", params={"kind": "ingest"}, headers=engineer).json()] == [
             first.json()["job_id"]]
 
-        metrics = client.get("/metrics").text
+        metrics = client.get("/metrics", headers=engineer).text
         assert 'shm_uploads_total{outcome="stored"}' in metrics and "shm_jobs_finished_total" in metrics
         assert "/api/v1/crossings/{crossing_id}/recordings" in client.get("/openapi.json").text
         assert client.get("/docs").status_code == 200

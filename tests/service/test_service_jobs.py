@@ -29,7 +29,7 @@ def test_interrupted_jobs_are_retried_at_start(tmp_path, database_url):
     first = write_recording(tmp_path / "a.mcap", seed=3)
     second = write_recording(tmp_path / "b.mcap", seed=4, n_passages=2)
     with TestClient(create_app(settings)) as client:
-        assert client.get(f"{API}/health").json()["executor"] == ("dask" if DASK else "local")
+        assert client.get(f"{API}/health", headers=ADMIN).json()["executor"] == ("dask" if DASK else "local")
         client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
         done = _upload(client, first)
         assert wait_job(client.get, done["job_id"], ADMIN)["status"] == "done"
