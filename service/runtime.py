@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
+from service.core.recordings import VALIDATORS
 from service.db.migrate import upgrade_head
 from service.db.session import Database
 from service.jobs.executors import make_executor
@@ -30,6 +31,7 @@ class Runtime:
 
         storage = Storage(settings.data_dir)
         storage.clean_tmp()
+        VALIDATORS.start()
         url = settings.resolved_database_url
         upgrade_head(url)
         db = Database(url)
