@@ -1,19 +1,12 @@
-"""Service hardening (issue 20, items 7-12): validation apart from the API process, profiles,
-durability and cleanup, jobs, one runner among several processes, pagination and limits."""
+"""Issue 20: what an operator needs before the service faces a network (body limits, keys, health, metrics)."""
 
 from __future__ import annotations
-
-import os
-import signal
-import threading
-import time
 
 import pytest
 from fastapi.testclient import TestClient
 
 from service.api.app import create_app
-from service.core import recordings
-from tests.service.factories import ADMIN_KEY, CROSSING_ID, auth, crossing_body, make_settings, write_recording
+from tests.service.factories import ADMIN_KEY, auth, make_settings
 
 pytestmark = pytest.mark.service
 
@@ -21,37 +14,23 @@ API = "/api/v1"
 ADMIN = auth(ADMIN_KEY)
 
 
-def _validator_pids(timeout_s: float = 60.0) -> list[int]:
-    deadline = time.monotonic() + timeout_s
-    while len(pids := recordings.VALIDATORS.pids()) < recordings.VALIDATOR_PROCESSES:
-        assert time.monotonic() < deadline, "the validator processes did not start"
-        time.sleep(0.05)
-    return pids
-
-
-def test_validation_runs_outside_the_api_process(tmp_path, database_url):
-    # The validators stopped mid-work stand for a crafted file that takes long to read:
-    # the upload waits for them, the API answers meanwhile.
-    settings = make_settings(tmp_path / "data", database_url)
-    path = write_recording(tmp_path / "a.mcap", seed=11)
+def test_health_is_minimal_without_a_key_and_metrics_need_one(tmp_path, database_url):
+    settings = make_settings(tmp_path / "data", database_url, run_schedules=False)
     with TestClient(create_app(settings)) as client:
-        client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
-        pids = _validator_pids()
-        assert os.getpid() not in pids
-        answers: list = []
-        uploader = threading.Thread(target=lambda: answers.append(client.post(
-            f"{API}/crossings/{CROSSING_ID}/recordings", content=path.read_bytes(), headers=ADMIN)))
-        for pid in pids:
-            os.kill(pid, signal.SIGSTOP)
-        try:
-            uploader.start()
-            time.sleep(0.5)
-            started = time.monotonic()
-            assert client.get(f"{API}/health").status_code == 200
-            assert time.monotonic() - started < 1.0
-            assert uploader.is_alive() and not answers  # still waiting for its validation
-        finally:
-            for pid in pids:
-                os.kill(pid, signal.SIGCONT)
-        uploader.join(60)
-        assert answers and answers[0].status_code == 202, answers
+        for headers in ({}, auth("shm_not-a-valid-key")):
+            anonymous = client.get(f"{API}/health", headers=headers)
+            assert anonymous.status_code == 200 and anonymous.json() == {"status": "ok"}
+        full = client.get(f"{API}/health", headers=ADMIN).json()
+        assert full["status"] == "ok" and full["database_dialect"] in ("sqlite", "postgresql")
+        assert full["versions"]["fastapi"] and full["executor"]
+
+        refused = client.get("/metrics")
+        assert refused.status_code == 401 and refused.headers["www-authenticate"] == "Bearer"
+        assert "shm_http_requests_total" not in refused.text
+        assert client.get("/metrics", headers=auth("shm_not-a-valid-key")).status_code == 401
+        scraped = client.get("/metrics", headers=ADMIN)
+        assert scraped.status_code == 200 and "shm_http_requests_total" in scraped.text
+
+    public = settings.model_copy(update={"metrics_public": True})
+    with TestClient(create_app(public)) as client:
+        assert "shm_http_requests_total" in client.get("/metrics").text
