@@ -29,6 +29,12 @@ class Settings(BaseSettings):
         default=None, description="tcp://host:port: run jobs on that Dask cluster instead of the local process pool"
     )
     max_upload_bytes: int = Field(default=2 * 1024**3, gt=0, description="larger uploads answer 413")
+    max_profiles_bytes: int = Field(
+        default=64 * 1024**2, gt=0, description="larger crossing-profiles/1 uploads answer 413"
+    )
+    max_json_bytes: int = Field(
+        default=1024**2, gt=0, description="larger bodies of every other request (JSON) answer 413, before parsing"
+    )
     job_workers: int = Field(default=2, ge=1, description="processes of the local job pool")
     job_max_attempts: int = Field(
         default=3, ge=1, description="a job interrupted or failed by a crash is retried up to this many attempts"

@@ -13,13 +13,13 @@ from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, HTTPException, Request, status
 from fastapi.responses import JSONResponse, PlainTextResponse
-from fastapi_offline import FastAPIOffline
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 
 from service import __version__
+from service.api.body_limits import BodyLimitMiddleware
 from service.api.deps import OptionalCallerDep, RuntimeDep
-from service.api.problems import add_problem_handlers, document_problems
 from service.api.routes import crossings, health, jobs, keys, recordings, schedules
+from service.exceptions import Conflict, InvalidRequest, NotFound
 from service.logs import configure_logging
 from service.metrics import HTTP_LATENCY, HTTP_REQUESTS
 from service.runtime import Runtime
@@ -41,8 +41,7 @@ def create_app(settings: Settings | None = None, *, routers: tuple = ()) -> Fast
         finally:
             app.state.runtime.close()
 
-    # Swagger UI and ReDoc from the assets fastapi-offline ships: /docs works on an isolated network.
-    app = FastAPIOffline(
+    app = FastAPI(
         title="crossing-shm",
         version=__version__,
         description="Structural health monitoring of railway crossings: recordings, indicators, jobs, schedules.",
@@ -54,10 +53,44 @@ def create_app(settings: Settings | None = None, *, routers: tuple = ()) -> Fast
 
     for router, prefix in (*REPORT_ROUTERS, *routers):
         app.include_router(router, prefix=prefix)
-    add_problem_handlers(app)
-    document_problems(app)
+    _add_error_answers(app)
+    # Added before the metrics middleware, so it runs inside it and its 413s are counted.
+    app.add_middleware(BodyLimitMiddleware, settings=settings)
     _add_metrics(app)
     return app
+
+
+def _add_error_answers(app: FastAPI) -> None:
+    @app.exception_handler(NotFound)
+    async def _not_found(_request: Request, exc: NotFound):
+        return JSONResponse({"detail": str(exc)}, status_code=404)
+
+    @app.exception_handler(Conflict)
+    async def _conflict(_request: Request, exc: Conflict):
+        return JSONResponse({"detail": str(exc)}, status_code=409)
+
+    @app.exception_handler(InvalidRequest)
+    async def _invalid(_request: Request, exc: InvalidRequest):
+        body = {"detail": str(exc)}
+        if getattr(exc, "rule", None):
+            body["rule"] = exc.rule
+        return JSONResponse(body, status_code=422)
+
+    def _invalid_input(_request: Request, exc: Exception):
+        from ingest.exceptions import RecordingError
+
+        body = {"detail": str(exc)}
+        if isinstance(exc, RecordingError):
+            body["rule"] = exc.rule
+        return JSONResponse(body, status_code=422)
+
+    from ingest.exceptions import RecordingError
+    from service.comparator.exceptions import AssessmentInputError
+    from service.diagnosis.exceptions import DiagnosisInputError
+    from sim.exceptions import ParameterError, ProfileError
+
+    for exc_type in (RecordingError, ProfileError, ParameterError, AssessmentInputError, DiagnosisInputError):
+        app.add_exception_handler(exc_type, _invalid_input)
 
 
 def _add_metrics(app: FastAPI) -> None:
