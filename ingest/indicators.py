@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import datetime as _dt
 from typing import Iterable
+from zoneinfo import ZoneInfo, ZoneInfoNotFoundError
 
 import numpy as np
 
@@ -76,10 +77,21 @@ def _r(value: float | None) -> float | None:
     return None if value is None else round(value, 3)
 
 
-def indicators_per_day(wheels: Iterable[Wheel], **filters) -> list[dict]:
-    """:func:`compute_indicators` per UTC day of the impact time, days in order."""
+def time_zone(name: str) -> ZoneInfo:
+    """The IANA time zone ``name`` (``"UTC"``, ``"Europe/Amsterdam"``); ValueError naming it when unknown."""
+    try:
+        return ZoneInfo(name)
+    except (ZoneInfoNotFoundError, ValueError, TypeError) as exc:
+        raise ValueError(f"time zone {name!r} is not an IANA time zone name (such as 'UTC' or "
+                         f"'Europe/Amsterdam')") from exc
+
+
+def indicators_per_day(wheels: Iterable[Wheel], *, timezone: str = "UTC", **filters) -> list[dict]:
+    """:func:`compute_indicators` per day of the impact time in ``timezone`` (an IANA name: maintenance crews
+    count local days), days in order."""
+    zone = time_zone(timezone)
     days: dict[str, list[Wheel]] = {}
     for w in _filter(wheels, filters.get("speed_kmh"), filters.get("direction"), filters.get("start_ns"), filters.get("end_ns")):
-        day = _dt.datetime.fromtimestamp(w.time_ns // 1_000_000_000, tz=_dt.timezone.utc).strftime("%Y-%m-%d")
+        day = _dt.datetime.fromtimestamp(w.time_ns // 1_000_000_000, tz=zone).strftime("%Y-%m-%d")
         days.setdefault(day, []).append(w)
     return [{"day": day, **compute_indicators(ws)} for day, ws in sorted(days.items())]

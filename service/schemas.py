@@ -6,12 +6,15 @@ import math
 import re
 from datetime import timedelta
 from typing import Any, Literal
+from zoneinfo import available_timezones
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 CROSSING_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"
 OBJECT_ID_PATTERN = r"^[0-9a-f]{32}$"
 ANGLE_PATTERN = r"^1:[0-9]+(\.[0-9]+)?$"
+# the IANA names the service can load (the schema lists them, so it accepts exactly what the validation does)
+TIMEZONES = frozenset(available_timezones())
 
 _NUMBER = r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
 _EFFECT = re.compile(rf"^[a-z][a-z0-9_]*(?::[a-z][a-z0-9_]*={_NUMBER}(?::{_NUMBER})?"
@@ -50,8 +53,18 @@ class CrossingCreate(BaseModel):
     inductive_a_x_m: float = Field(ge=-100, le=100)
     inductive_b_x_m: float = Field(ge=-100, le=100)
     design: dict[str, Any] = Field(default_factory=dict, description="designed parameters, kept as given")
+    timezone: str = Field("UTC", examples=["Europe/Amsterdam"], json_schema_extra={"enum": sorted(TIMEZONES)},
+                          description="IANA time zone of the crossing: the per-day indicators and the trend count "
+                                      "its local days")
 
     _finite_positions = field_validator("accelerometer_x_m", "inductive_a_x_m", "inductive_b_x_m")(_finite)
+
+    @field_validator("timezone")
+    @classmethod
+    def _known_timezone(cls, value: str) -> str:
+        if value not in TIMEZONES:
+            raise ValueError(f"{value!r} is not an IANA time zone name (such as 'UTC' or 'Europe/Amsterdam')")
+        return value
 
     @model_validator(mode="after")
     def _sensors_apart(self) -> "CrossingCreate":
@@ -68,6 +81,7 @@ class CrossingOut(BaseModel):
     inductive_a_x_m: float
     inductive_b_x_m: float
     design: dict[str, Any]
+    timezone: str = Field("UTC", description="IANA time zone whose days the per-day indicators count")
     n_recordings: int = 0
     profiles: list[str] = Field(default_factory=list, description="ids of uploaded crossing-profiles/1 documents")
 

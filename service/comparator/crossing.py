@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ingest.indicators import time_zone
 from service.comparator.assessment import assess
 from service.comparator.exceptions import AssessmentInputError, ReferenceMismatch
 from service.comparator.indicators import MeasuredIndicators, excess_kurtosis
@@ -158,18 +159,23 @@ def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, see
                       data_version: str | None = None, profiles_name: str | None = None, progress=None,
                       crossing_id: str | None = None, reference_results: list | None = None,
                       label: str | None = None, reference_label: str | None = None,
-                      reference_version: str | None = None) -> dict:
+                      reference_version: str | None = None, timezone: str = "UTC") -> dict:
     """The report document from ingested recordings (``ingest`` RecordingResults).
 
     ``reference_results``: recordings of a reference period of the same crossing (history mode); both periods
     are then taken under the same traffic (:func:`comparable_traffic`). ``label`` / ``reference_label`` name
     the two inputs in messages (default: the recordings' folder). ``progress(text)``, when given, is told
-    what starts (the CLI shows it on a terminal).
+    what starts (the CLI shows it on a terminal). ``timezone``: the IANA time zone of the per-day indicators
+    (the crossing's setting).
     """
     started = time.perf_counter()
     say = progress or (lambda _text: None)
     if not results:
         raise AssessmentInputError("recordings: no recording given")
+    try:
+        time_zone(timezone)
+    except ValueError as exc:
+        raise AssessmentInputError(f"timezone: {exc}") from exc
     where = _label(results, label)
     wheels = [w for r in results for w in r.wheels]
     reference_side = None
@@ -177,10 +183,11 @@ def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, see
         ref_where = _label(reference_results, reference_label)
         traffic, reference_traffic = comparable_traffic(results, reference_results, label=where,
                                                         reference_label=ref_where)
-        reference_side = measured_side(reference_results, reference_traffic, label=f"reference {ref_where}")
+        reference_side = measured_side(reference_results, reference_traffic, label=f"reference {ref_where}",
+                                       timezone=timezone)
     else:
         traffic = select_traffic(wheels) if wheels else None
-    side = measured_side(results, traffic, label=label)
+    side = measured_side(results, traffic, label=label, timezone=timezone)
     if crossing_id is not None and side.crossing_id != crossing_id:
         raise AssessmentInputError(f"recordings are of crossing {side.crossing_id!r}, not {crossing_id!r}")
     ind = side.indicators
@@ -236,6 +243,7 @@ def assess_recordings(results: list, profiles=None, *, mc_wheels: int = 200, see
                     "simulated_speed_kmh": side.traffic.speed_kmh_median,
                     "other_directions_n_wheels": side.other_directions},
         "per_day": side.per_day,
+        "timezone": timezone,
         "installation": side.installation.to_dict() if hasattr(side.installation, "to_dict") else None,
         "versions": {
             "comparator": COMPARATOR_VERSION,
@@ -274,11 +282,12 @@ def _ingest(files: list[Path], progress, what: str = "") -> list:
 
 def assess_crossing(recordings, profiles=None, *, mc_wheels: int = 200, seed: int = 0, progress=None,
                     crossing_id: str | None = None, reference=None, label: str | None = None,
-                    reference_label: str | None = None) -> dict:
+                    reference_label: str | None = None, timezone: str = "UTC") -> dict:
     """The report document of the recordings in a directory (or a list of files) and optional profiles (path).
 
     ``reference``: a directory or list of recordings of a reference period of the same crossing (history
-    mode); ``label`` / ``reference_label`` name the two in messages (default: the directory given).
+    mode); ``label`` / ``reference_label`` name the two in messages (default: the directory given);
+    ``timezone``: the IANA time zone whose days the per-day indicators count.
     """
     files = recording_files(recordings)
     if label is None and isinstance(recordings, (str, Path)):
@@ -294,7 +303,8 @@ def assess_crossing(recordings, profiles=None, *, mc_wheels: int = 200, seed: in
     return assess_recordings(results, profiles, mc_wheels=mc_wheels, seed=seed, data_version=_digest(files),
                              profiles_name=name, progress=progress, crossing_id=crossing_id,
                              reference_results=reference_results, label=label, reference_label=reference_label,
-                             reference_version=None if reference_files is None else _digest(reference_files))
+                             reference_version=None if reference_files is None else _digest(reference_files),
+                             timezone=timezone)
 
 
 def _jsonable(value):

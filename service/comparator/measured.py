@@ -70,10 +70,12 @@ def _iso(ns: int) -> str:
     return iso_utc(ns)
 
 
-def measured_side(results: list, traffic: Traffic | None = None, *, label: str | None = None) -> MeasuredSide:
+def measured_side(results: list, traffic: Traffic | None = None, *, label: str | None = None,
+                  timezone: str = "UTC") -> MeasuredSide:
     """Indicators of the recordings ``results`` (``ingest`` RecordingResults) under ``traffic``.
 
     ``label`` names the recordings in messages (default: their folder, or the file when there is one).
+    ``timezone``: the IANA time zone whose days ``per_day`` counts (the crossing's setting).
     """
     from ingest.aligned import AlignedHistories
     from ingest.indicators import compute_indicators, indicators_per_day
@@ -135,7 +137,7 @@ def measured_side(results: list, traffic: Traffic | None = None, *, label: str |
         installation=results[0].installation,
         traffic=traffic,
         indicators=indicators,
-        per_day=indicators_per_day(wheels, **filters),
+        per_day=indicators_per_day(wheels, timezone=timezone, **filters),
         impact_g=[float(w.impact_g) for w in selected],
         impact_x_m=[float(w.x_m) for w in selected],
         lateral_g=[float(w.lateral_g) for w in selected if w.lateral_g is not None],

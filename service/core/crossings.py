@@ -15,7 +15,7 @@ from service.schemas import CrossingCreate, CrossingOut
 from service.storage import Storage
 
 _REGISTERED_FIELDS = ("crossing_angle", "rail_profile", "accelerometer_x_m", "inductive_a_x_m", "inductive_b_x_m",
-                      "design")
+                      "design", "timezone")
 
 
 def get_crossing(*, session: Session, crossing_id: str) -> Crossing:
@@ -50,6 +50,7 @@ def crossing_out(*, session: Session, crossing: Crossing) -> CrossingOut:
         inductive_a_x_m=crossing.inductive_a_x_m,
         inductive_b_x_m=crossing.inductive_b_x_m,
         design=crossing.design or {},
+        timezone=crossing.timezone or "UTC",
         n_recordings=int(n_recordings or 0),
         profiles=profiles,
     )
@@ -189,4 +190,5 @@ def crossing_payload(crossing: Crossing) -> dict[str, Any]:
         "inductive_a_x_m": crossing.inductive_a_x_m,
         "inductive_b_x_m": crossing.inductive_b_x_m,
         "design": crossing.design or {},
+        "timezone": crossing.timezone or "UTC",
     }

@@ -1,4 +1,4 @@
-"""Indicators of a crossing over a period and per UTC day, from the stored wheels.
+"""Indicators of a crossing over a period and per day in the crossing's time zone, from the stored wheels.
 
 The statistics themselves are ``ingest.indicators.compute_indicators`` (the
 same function ``shm ingest`` uses); the service only selects the wheels.
@@ -52,10 +52,11 @@ def crossing_wheels(*, session: Session, crossing_id: str, start_ns: int | None 
 def crossing_indicators(*, session: Session, crossing_id: str, start: str | None, end: str | None,
                         direction: str | None = None,
                         speed_kmh: tuple[float, float] | None = None) -> dict[str, Any]:
-    """Indicators over the period and per UTC day; ``speed_kmh`` is an inclusive band."""
+    """Indicators over the period and per day in the crossing's time zone; ``speed_kmh`` is an inclusive band."""
     from ingest.indicators import compute_indicators, indicators_per_day
 
-    get_crossing(session=session, crossing_id=crossing_id)
+    crossing = get_crossing(session=session, crossing_id=crossing_id)
+    timezone = crossing.timezone or "UTC"
     start_ns, end_ns = period_ns(start, end)
     wheels = crossing_wheels(session=session, crossing_id=crossing_id, start_ns=start_ns, end_ns=end_ns,
                              direction=direction)
@@ -67,5 +68,6 @@ def crossing_indicators(*, session: Session, crossing_id: str, start: str | None
         "direction": direction,
         "speed_kmh": list(speed_kmh) if speed_kmh else None,
         "indicators": compute_indicators(wheels, **filters),
-        "per_day": indicators_per_day(wheels, **filters),
+        "timezone": timezone,
+        "per_day": indicators_per_day(wheels, timezone=timezone, **filters),
     }

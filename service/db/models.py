@@ -87,6 +87,8 @@ class Crossing(Base):
     inductive_b_x_m: Mapped[float] = mapped_column(Float)
     design: Mapped[dict[str, Any]] = mapped_column(default=dict)
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
+    # IANA name; the per-day indicators count the crossing's local days (migration 0004)
+    timezone: Mapped[str] = mapped_column(String(64), default="UTC", server_default="UTC")
 
 
 class ReferencePeriod(Base):

@@ -17,7 +17,8 @@ DEFAULT_MC_WHEELS = 200
 
 def run_assessment(payload: dict[str, Any]) -> dict[str, Any]:
     """The report document for ``{"crossing": {"id"}, "recordings": [paths], "profiles_path": path|None,
-    "profiles_id", "wheels", "seed", "reference": [paths], "reference_period": {"from", "to"}}``.
+    "profiles_id", "wheels", "seed", "reference": [paths], "reference_period": {"from", "to"}}``; the
+    crossing's ``timezone`` (default UTC) sets the days of the per-day indicators.
 
     With ``reference_period`` the assessment is in history mode against the ``reference`` recordings.
     Deterministic for the same payload (the Monte Carlo seed is in it), so a retried job stores the same result.
@@ -35,10 +36,12 @@ def run_assessment(payload: dict[str, Any]) -> dict[str, Any]:
         if not reference:
             raise InvalidRequest(f"assessment: {reference_label} holds no ingested recording of the crossing; "
                                  f"set another period (PUT /crossings/{{id}}/reference) or remove it")
-    crossing_id = (payload.get("crossing") or {}).get("id")
+    crossing = payload.get("crossing") or {}
+    crossing_id = crossing.get("id")
     doc = assess_crossing(recordings, payload.get("profiles_path"), mc_wheels=int(payload.get("wheels", DEFAULT_MC_WHEELS)),
                           seed=int(payload.get("seed", 0)), crossing_id=crossing_id, reference=reference,
-                          label="the crossing's recordings", reference_label=reference_label)
+                          label="the crossing's recordings", reference_label=reference_label,
+                          timezone=crossing.get("timezone") or "UTC")
     if payload.get("profiles_id"):
         doc["versions"]["profiles"] = payload["profiles_id"]
     if period:

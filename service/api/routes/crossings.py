@@ -88,7 +88,7 @@ async def upload_profiles(crossing_id: CrossingId, request: Request, runtime: Ru
     return CreatedId(id=await run_in_threadpool(store))
 
 
-@router.get("/crossings/{crossing_id}/indicators", summary="indicators over a period, and per UTC day")
+@router.get("/crossings/{crossing_id}/indicators", summary="indicators over a period, and per day in the crossing's time zone")
 def crossing_indicators(
     crossing_id: CrossingId, session: ReadSessionDep, _: ViewerDep,
     from_: Annotated[str | None, Query(alias="from", max_length=40, description="ISO 8601 date or UTC time")] = None,
