@@ -1,9 +1,11 @@
-"""The ``shm`` command line (interfaces.md, "Command line: shm").
+"""The ``shm`` command line (docs/spec/interfaces.md, "Command line: shm").
 
 Each command lives in its own module ``service/cli/<name>_cmd.py`` with
 ``configure(parser)`` (adds its options; must import nothing heavy) and
 ``run(args) -> int``. Exit codes: 0 success, 2 invalid input (message on
-stderr naming the file and the rule broken), 1 anything else.
+stderr naming the file and the rule broken), 1 anything else. Every option's
+help ends with its default (:class:`DefaultsHelpFormatter`); an option whose
+default is "absent" says in its help what absent means.
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+
+from service import __version__
 
 # command name -> (module, one-line help); order is the order of `shm --help`.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -24,6 +28,23 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("service.cli.demo_cmd", "ingest sample_data/, print a condition report, serve it"),
     "keys": ("service.cli.keys_cmd", "manage API keys (operators)"),
 }
+
+
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """Appends ``(default: X)`` to an option's help, unless the help already says its default.
+
+    Left as written: flags (their default is off), required options, positionals, and options whose default is
+    None (their help says what leaving them out does, with the word "default").
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if ("default" in text.lower() or not action.option_strings or action.required or action.nargs == 0
+                or action.default is None or action.default is argparse.SUPPRESS):
+            return text
+        if isinstance(action.default, list) and not action.default:
+            return text + " (default: none)"
+        return text + " (default: %(default)s)"
 
 
 class UsageError(ValueError):
@@ -42,7 +63,9 @@ def _invalid_input_types() -> tuple[type[BaseException], ...]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="shm", description="Structural health monitoring of railway crossings")
+    parser = argparse.ArgumentParser(prog="shm", description="Structural health monitoring of railway crossings",
+                                     formatter_class=DefaultsHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module_name, help_text) in COMMANDS.items():
         try:
@@ -51,11 +74,11 @@ def build_parser() -> argparse.ArgumentParser:
             if exc.name != module_name:
                 raise
             continue
-        command_parser = sub.add_parser(name, help=help_text, description=help_text)
+        command_parser = sub.add_parser(name, help=help_text, description=help_text,
+                                        formatter_class=DefaultsHelpFormatter)
         module.configure(command_parser)
         command_parser.set_defaults(_run=module.run)
     return parser
-
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 
 def add_crossing_options(parser) -> None:
-    parser.add_argument("--angle", default="1:9", help="crossing angle 1:N of the designed crossing [1:9]")
-    parser.add_argument("--rail", default="54E1", help="rail profile of the designed crossing [54E1]")
-    parser.add_argument("--profiles", metavar="FILE", help="crossing-profiles/1 document (default: designed)")
+    parser.add_argument("--angle", default="1:9", help="crossing angle 1:N of the designed crossing")
+    parser.add_argument("--rail", default="54E1", help="rail profile of the designed crossing")
+    parser.add_argument("--profiles", metavar="FILE", help="crossing-profiles/1 document (default: the designed crossing of --angle and --rail)")
     parser.add_argument("--json", action="store_true", help="print JSON only")
 
 

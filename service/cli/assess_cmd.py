@@ -10,20 +10,37 @@ from __future__ import annotations
 import argparse
 import sys
 
+from service.cli._progress import progress_display, wanted
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--recordings", required=True, metavar="DIR",
                         help="directory of esahm/1 recordings (*.mcap) of one crossing, or one file")
     parser.add_argument("--profiles", metavar="FILE",
-                        help="measured crossing profiles (crossing-profiles/1): also simulate the worn crossing")
+                        help="measured crossing profiles (crossing-profiles/1): also simulate the worn crossing "
+                             "(default: the designed crossing only)")
     parser.add_argument("--reference", metavar="DIR",
                         help="recordings of the same crossing in a healthy reference period (after installation or "
-                             "maintenance): decide against them (history mode)")
+                             "maintenance): decide against them (history mode; default: design mode)")
     parser.add_argument("--wheels", type=int, default=200,
-                        help="Monte Carlo wheels per simulated condition (default 200)")
-    parser.add_argument("--seed", type=int, default=0, help="Monte Carlo seed (default 0)")
-    parser.add_argument("--html", metavar="FILE", help="also write the report page to FILE")
+                        help="Monte Carlo wheels per simulated condition")
+    parser.add_argument("--seed", type=int, default=0, help="Monte Carlo seed")
+    parser.add_argument("--timezone", default="UTC", metavar="ZONE", type=_time_zone_name,
+                        help="IANA time zone whose days the per-day indicators and the trend count (the crossing's "
+                             "local days, e.g. Europe/Amsterdam)")
+    parser.add_argument("--html", metavar="FILE", help="also write the report page to FILE (default: no page)")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
+
+
+def _time_zone_name(name: str) -> str:
+    """``--timezone``'s check (argparse answers exit 2 naming the option)."""
+    from ingest.indicators import time_zone  # here, not at the top: ingest imports numpy, `shm --help` need not
+
+    try:
+        time_zone(name)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from exc
+    return name
 
 
 def summary_lines(doc: dict) -> list[str]:
@@ -73,9 +90,13 @@ def run(args: argparse.Namespace) -> int:
 
     if args.wheels < 1:
         raise UsageError(f"--wheels must be at least 1, got {args.wheels}")
-    progress = (lambda text: print(f"shm assess: {text}", file=sys.stderr, flush=True)) if sys.stderr.isatty() else None
-    doc = assess_crossing(args.recordings, args.profiles, mc_wheels=args.wheels, seed=args.seed, progress=progress,
-                          reference=args.reference)
+    with progress_display(wanted(args)) as display:
+        # assess_crossing tells its steps as text, with no count: a pulsing bar under the current step
+        task = display.add("assessing")
+        doc = assess_crossing(args.recordings, args.profiles, mc_wheels=args.wheels, seed=args.seed,
+                              progress=lambda text: display.update(task, description=text),
+                              reference=args.reference, timezone=args.timezone)
+        display.finish(task)
     if args.html:
         from service.report.html import report_page
 

@@ -1,4 +1,4 @@
-"""``shm contact``: static wheel–crossing contact patches (interfaces.md)."""
+"""``shm contact``: static wheel–crossing contact patches (docs/spec/interfaces.md)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ def configure(parser) -> None:
     add_crossing_options(parser)
     parser.add_argument("--x-m", type=float, required=True, help="wheel position along the crossing, m from the TP")
     parser.add_argument("--lateral-mm", type=float, default=0.0,
-                        help="lateral offset from the centred wheel (taping line at y=+32.5 mm), mm [0]")
+                        help="lateral offset from the centred wheel (taping line at y=+32.5 mm), mm")
     parser.add_argument("--load-kn", type=float, required=True, help="vertical wheel force, kN")
 
 

@@ -5,11 +5,16 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from service.cli._progress import Display, progress_display, wanted
+
+# ingest_folder's stages, as the display names them
+STAGES = {"stored": "storing recordings", "ingested": "ingesting"}
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--sample-dir", type=Path, default=Path("sample_data"), help="folder to ingest [sample_data]")
-    parser.add_argument("--host", default="127.0.0.1", help="address to serve on [127.0.0.1]")
-    parser.add_argument("--port", type=int, default=8000, help="TCP port [8000]")
+    parser.add_argument("--sample-dir", type=Path, default=Path("sample_data"), help="folder to ingest")
+    parser.add_argument("--host", default="127.0.0.1", help="address to serve on")
+    parser.add_argument("--port", type=int, default=8000, help="TCP port")
     parser.add_argument("--no-serve", action="store_true", help="ingest and print the summary, then exit")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
 
@@ -30,36 +35,40 @@ def _format_summary(summary: dict) -> str:
             f"irregular contact {number('irregular_contact_ratio', '.1%')}")
 
 
-def _assess_all(runtime, summaries: list[dict]) -> dict:
+def _assess_all(runtime, summaries: list[dict], display: Display) -> dict:
     """Condition stage of every crossing (stored as done assessment jobs, so the pages answer at once)."""
     from service.exceptions import ServiceError
     from service.report.routes import crossing_report
 
     out = {}
+    task = display.add("assessing", total=len(summaries))
     for summary in summaries:
         cid = summary["crossing_id"]
+        display.update(task, description=f"assessing {cid}")
         try:
             doc = crossing_report(runtime, cid)
         except (ServiceError, ValueError) as exc:
             out[cid] = {"error": str(exc)}
             continue
+        finally:
+            display.advance(task)
         slim = {k: v for k, v in doc.items() if k != "plot_data"}
         out[cid] = {"stage": doc["stage"], "trend": doc["trend"],
                     "damage_sources": [s["id"] for s in doc["damage_sources"]], "report": slim}
+    display.update(task, description="assessed")
     return out
 
 
-def _progress_bar():
-    import sys
+def _ingest_progress(display: Display):
+    """``ingest_folder``'s ``progress(done, total, stage)`` as one task per stage of the display."""
+    tasks: dict[str, int | None] = {}
 
-    def show(done: int, total: int, stage: str) -> None:
-        width = 30
-        filled = int(width * done / max(total, 1))
-        end = "\n" if done >= total and stage == "ingested" else ""
-        print(f"\r{stage:>8} [{'#' * filled}{'.' * (width - filled)}] {done}/{total}", end=end, file=sys.stderr,
-              flush=True)
+    def tell(done: int, total: int, stage: str) -> None:
+        if stage not in tasks:
+            tasks[stage] = display.add(STAGES.get(stage, stage), total=total)
+        display.update(tasks[stage], completed=done, total=total)
 
-    return show
+    return tell
 
 
 def run(args: argparse.Namespace) -> int:
@@ -82,9 +91,10 @@ def run(args: argparse.Namespace) -> int:
     configure_logging("WARNING")
     runtime = Runtime.start(settings.model_copy(update={"run_schedules": False}))
     try:
-        report = ingest_folder(runtime, args.sample_dir, progress=_progress_bar() if sys.stderr.isatty() else None)
-        summaries = crossing_summaries(runtime)
-        assessments = _assess_all(runtime, summaries)
+        with progress_display(wanted(args)) as display:
+            report = ingest_folder(runtime, args.sample_dir, progress=_ingest_progress(display))
+            summaries = crossing_summaries(runtime)
+            assessments = _assess_all(runtime, summaries, display)
         new_key = None
         with runtime.db.session() as session:
             if session.scalar(select(ApiKey.id).where(ApiKey.role == "admin").limit(1)) is None:

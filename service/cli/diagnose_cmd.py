@@ -1,18 +1,15 @@
-"""``shm diagnose``: differential model-discrepancy diagnosis (diagnosis.md, interfaces.md)."""
+"""``shm diagnose``: differential model-discrepancy diagnosis (docs/diagnosis.md, docs/spec/interfaces.md)."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-from contextlib import contextmanager
 
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from service.cli._progress import progress_display, wanted
 
-from service.diagnosis.diagnose import diagnose
-from service.diagnosis.loading import load_period_directories
-from service.diagnosis.residuals import residuals_from_assessment_file
-from service.jobs.diagnosis import candidate_executor, candidate_mechanisms
+# The diagnosis modules import scipy and the simulator (about a second): run() imports them, so `shm --help`
+# and the other commands do not pay for them.
 
 STEPS = {"features": "reading the change", "calibration": "calibrating the model on the baseline",
          "candidates": "fitting the candidates"}
@@ -21,36 +18,34 @@ STEPS = {"features": "reading the change", "calibration": "calibrating the model
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--baseline", required=True, metavar="DIR", help="recordings of a healthy period of the crossing")
     parser.add_argument("--recordings", required=True, metavar="DIR", help="recordings under test")
-    parser.add_argument("--profiles", metavar="FILE", help="crossing-profiles/1 measured profiles (wear is then background)")
+    parser.add_argument("--profiles", metavar="FILE",
+                        help="crossing-profiles/1 measured profiles, wear is then background "
+                             "(default: the designed crossing)")
     parser.add_argument("--assessment", metavar="FILE",
-                        help="shm assess --json output of the crossing: its unexplained residuals are reported with the diagnosis")
-    parser.add_argument("--plot", metavar="FILE", help="write the measured-against-model change plot (PNG) here")
-    parser.add_argument("--workers", type=int, default=2, help="processes fitting candidates in parallel (default: 2)")
+                        help="shm assess --json output of the crossing: its unexplained residuals are reported with the "
+                             "diagnosis (default: none reported)")
+    parser.add_argument("--plot", metavar="FILE",
+                        help="write the measured-against-model change plot (PNG) here (default: no plot)")
+    parser.add_argument("--workers", type=int, default=2, help="processes fitting candidates in parallel")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
 
 
-@contextmanager
-def _progress(enabled: bool):
-    """A progress display on a terminal (stderr), nothing otherwise: diagnose(progress=...) drives it."""
-    if not enabled:
-        yield None
-        return
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-                  TimeElapsedColumn(), console=None, transient=True) as bar:
-        task = bar.add_task("starting", total=None)
-
-        def tell(step: str, done: int, total: int) -> None:
-            bar.update(task, description=STEPS.get(step, step), completed=done, total=total or None)
-
-        yield tell
-
-
 def run(args) -> int:
+    from service.diagnosis.diagnose import diagnose
+    from service.diagnosis.loading import load_period_directories
+    from service.diagnosis.residuals import residuals_from_assessment_file
+    from service.jobs.diagnosis import candidate_executor, candidate_mechanisms
+
     residuals = residuals_from_assessment_file(args.assessment) if args.assessment else None
     # one direction of travel in both periods (the one they share with the most wheels)
     baseline, under_test = load_period_directories(args.baseline, args.recordings)
     mechanisms = candidate_mechanisms(args.profiles)
-    with candidate_executor(args.workers) as executor, _progress(sys.stderr.isatty()) as tell:
+    with candidate_executor(args.workers) as executor, progress_display(wanted(args)) as display:
+        task = display.add("starting")
+
+        def tell(step: str, done: int, total: int) -> None:
+            display.update(task, description=STEPS.get(step, step), completed=done, total=total or None)
+
         report = diagnose(baseline, under_test, under_test.crossing_id, mechanisms=mechanisms, executor=executor,
                           plot_path=args.plot, residuals=residuals, profiles=args.profiles, progress=tell)
     if args.json:

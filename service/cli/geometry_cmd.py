@@ -1,4 +1,4 @@
-"""``shm geometry``: crossing surface, cross-sections and the kinematic wheel trajectory (interfaces.md)."""
+"""``shm geometry``: crossing surface, cross-sections and the kinematic wheel trajectory (docs/spec/interfaces.md)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ from service.cli._crossing_args import add_crossing_options, crossing_surface
 def configure(parser) -> None:
     add_crossing_options(parser)
     parser.add_argument("--lateral-mm", type=float, default=0.0,
-                        help="lateral offset from the centred wheel (taping line at y=+32.5 mm), mm [0]")
+                        help="lateral offset from the centred wheel (taping line at y=+32.5 mm), mm")
     parser.add_argument("--load-kn", type=float, default=None,
-                        help="static wheel load for the transition region, kN [49.05: 10 t axle]")
-    parser.add_argument("--plot", metavar="DIR", help="write matplotlib figures (PNG) into DIR")
+                        help="static wheel load for the transition region, kN (default: 49.05, a 10 t axle)")
+    parser.add_argument("--plot", metavar="DIR", help="write matplotlib figures (PNG) into DIR (default: no figures)")
 
 
 def run(args) -> int:

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 
+from service.cli._progress import progress_display, wanted
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", metavar="FILE", help="esahm/1 MCAP recordings")
@@ -22,14 +24,13 @@ def run(args: argparse.Namespace) -> int:
     from ingest.indicators import compute_indicators
     from ingest.pipeline import process_file
 
-    show_progress = sys.stderr.isatty() and not args.json
     results = []
-    for k, path in enumerate(args.files):
-        if show_progress:
-            print(f"\r[{k + 1}/{len(args.files)}] {path}", end="", file=sys.stderr, flush=True)
-        results.append(process_file(path))
-    if show_progress:
-        print(file=sys.stderr)
+    with progress_display(wanted(args)) as display:
+        task = display.add("ingesting", total=len(args.files))
+        for path in args.files:
+            display.update(task, description=f"ingesting {path}")
+            results.append(process_file(path))
+            display.advance(task)
     wheels = [w for r in results for w in r.wheels]
     indicators = compute_indicators(wheels)
     if args.json:

@@ -1,25 +1,30 @@
-"""``shm simulate``: run the embedded MBS for one case (interfaces.md)."""
+"""``shm simulate``: run the embedded MBS for one case (docs/spec/interfaces.md)."""
 
 from __future__ import annotations
 
 import json
 import sys
 
+from service.cli._progress import progress_display, wanted
+
 
 def configure(parser) -> None:
-    parser.add_argument("--angle", default="1:9", help="crossing angle 1:N [1:9]")
-    parser.add_argument("--rail", default="54E1", help="rail profile [54E1]")
-    parser.add_argument("--direction", default="facing", choices=["facing", "trailing"])
-    parser.add_argument("--speed-kmh", type=float, default=140.0)
-    parser.add_argument("--profiles", default=None, metavar="FILE", help="crossing-profiles/1 (default: designed geometry)")
-    parser.add_argument("--lateral-mm", type=float, default=0.0, help="lateral offset of the wheel [0]")
+    parser.add_argument("--angle", default="1:9", help="crossing angle 1:N")
+    parser.add_argument("--rail", default="54E1", help="rail profile")
+    parser.add_argument("--direction", default="facing", choices=["facing", "trailing"],
+                        help="direction of travel over the crossing")
+    parser.add_argument("--speed-kmh", type=float, default=140.0, help="train speed, km/h")
+    parser.add_argument("--profiles", default=None, metavar="FILE", help="crossing-profiles/1 document (default: the designed geometry)")
+    parser.add_argument("--lateral-mm", type=float, default=0.0, help="lateral offset of the wheel, mm")
     parser.add_argument("--effect", action="append", default=[], metavar="ID:key=value,...",
                         help="add a physics effect (repeatable); a range is written x_m=0.1:0.4")
-    parser.add_argument("--wheels", type=int, default=1, help="Monte Carlo over the lateral spread [1]")
-    parser.add_argument("--seed", type=int, default=0, help="random seed of the Monte Carlo [0]")
-    parser.add_argument("--parameters", default="Wei2020_VIRM_54E1", help="named parameter set")
-    parser.add_argument("--track", default="rail_beam", choices=["rail_beam", "moving"])
-    parser.add_argument("--vehicle", default="car", choices=["wheel", "bogie", "car"])
+    parser.add_argument("--wheels", type=int, default=1, help="wheels of the Monte Carlo over the lateral spread")
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the Monte Carlo")
+    parser.add_argument("--parameters", default="Wei2020_VIRM_54E1", help="named parameter set (sim/parameters)")
+    parser.add_argument("--track", default="rail_beam", choices=["rail_beam", "moving"],
+                        help="track model")
+    parser.add_argument("--vehicle", default="car", choices=["wheel", "bogie", "car"],
+                        help="vehicle model")
     parser.add_argument("--json", action="store_true", help="print the result as JSON only")
 
 
@@ -31,9 +36,11 @@ def run(args) -> int:
         profiles=args.profiles, lateral_mm=args.lateral_mm, wheels=args.wheels, seed=args.seed,
         parameters=args.parameters, track=args.track, vehicle=args.vehicle,
     )
-    if args.wheels > 1 and sys.stderr.isatty():
-        print(f"simulating {args.wheels} wheels ...", file=sys.stderr, flush=True)
-    result = simulate(options).to_dict()
+    # simulate() reports no steps: a pulsing bar and the elapsed time while a Monte Carlo runs
+    with progress_display(wanted(args) and args.wheels > 1) as display:
+        task = display.add(f"simulating {args.wheels} wheels")
+        result = simulate(options).to_dict()
+        display.finish(task)
     if args.json:
         json.dump(result, sys.stdout)
         sys.stdout.write("\n")
