@@ -12,14 +12,15 @@ import time
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, HTTPException, Request, status
-from fastapi.responses import JSONResponse, PlainTextResponse
+from fastapi.responses import PlainTextResponse
+from fastapi_offline import FastAPIOffline
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 
 from service import __version__
 from service.api.body_limits import BodyLimitMiddleware
 from service.api.deps import OptionalCallerDep, RuntimeDep
+from service.api.problems import add_problem_handlers, document_problems
 from service.api.routes import crossings, health, jobs, keys, recordings, schedules
-from service.exceptions import Conflict, InvalidRequest, NotFound
 from service.logs import configure_logging
 from service.metrics import HTTP_LATENCY, HTTP_REQUESTS
 from service.runtime import Runtime
@@ -41,56 +42,25 @@ def create_app(settings: Settings | None = None, *, routers: tuple = ()) -> Fast
         finally:
             app.state.runtime.close()
 
-    app = FastAPI(
+    # Swagger UI and ReDoc from the assets fastapi-offline ships: /docs works on an isolated network.
+    app = FastAPIOffline(
         title="crossing-shm",
         version=__version__,
         description="Structural health monitoring of railway crossings: recordings, indicators, jobs, schedules.",
         lifespan=lifespan,
     )
-    for module in (health, keys, crossings, recordings, jobs, schedules):
-        app.include_router(module.router, prefix=API_PREFIX)
     from service.report.routes import ROUTERS as REPORT_ROUTERS  # report JSON and pages (comparator part)
 
-    for router, prefix in (*REPORT_ROUTERS, *routers):
+    mounted = [*((module.router, API_PREFIX) for module in (health, keys, crossings, recordings, jobs, schedules)),
+               *REPORT_ROUTERS, *routers]
+    for router, prefix in mounted:
         app.include_router(router, prefix=prefix)
-    _add_error_answers(app)
+    add_problem_handlers(app)
+    document_problems(app, mounted)
     # Added before the metrics middleware, so it runs inside it and its 413s are counted.
     app.add_middleware(BodyLimitMiddleware, settings=settings)
     _add_metrics(app)
     return app
-
-
-def _add_error_answers(app: FastAPI) -> None:
-    @app.exception_handler(NotFound)
-    async def _not_found(_request: Request, exc: NotFound):
-        return JSONResponse({"detail": str(exc)}, status_code=404)
-
-    @app.exception_handler(Conflict)
-    async def _conflict(_request: Request, exc: Conflict):
-        return JSONResponse({"detail": str(exc)}, status_code=409)
-
-    @app.exception_handler(InvalidRequest)
-    async def _invalid(_request: Request, exc: InvalidRequest):
-        body = {"detail": str(exc)}
-        if getattr(exc, "rule", None):
-            body["rule"] = exc.rule
-        return JSONResponse(body, status_code=422)
-
-    def _invalid_input(_request: Request, exc: Exception):
-        from ingest.exceptions import RecordingError
-
-        body = {"detail": str(exc)}
-        if isinstance(exc, RecordingError):
-            body["rule"] = exc.rule
-        return JSONResponse(body, status_code=422)
-
-    from ingest.exceptions import RecordingError
-    from service.comparator.exceptions import AssessmentInputError
-    from service.diagnosis.exceptions import DiagnosisInputError
-    from sim.exceptions import ParameterError, ProfileError
-
-    for exc_type in (RecordingError, ProfileError, ParameterError, AssessmentInputError, DiagnosisInputError):
-        app.add_exception_handler(exc_type, _invalid_input)
 
 
 def _add_metrics(app: FastAPI) -> None:
