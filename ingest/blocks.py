@@ -1,4 +1,5 @@
-"""Sample blocks as they are stored in an esahm/1 file (one message each)."""
+"""Sample blocks: as they are stored in an esahm/1 file (one message each), and
+as the reader hands them on (:class:`DecodedBlock`, one or more messages)."""
 
 from __future__ import annotations
 
@@ -30,6 +31,25 @@ class InductiveBlock:
 
     def arrays(self) -> list[np.ndarray]:
         return [self.a, self.b]
+
+
+@dataclass
+class DecodedBlock:
+    """Validated consecutive samples of one channel from ``first_sample_time_ns``.
+
+    ``topic`` is one of the two esahm topics; arrays are float32, either 1-D or
+    2-D (blocks, samples) views into the file's buffer, to be read in C order;
+    ``n`` is the number of samples. Several contiguous messages may be merged
+    into one DecodedBlock.
+    """
+
+    topic: str
+    first_sample_time_ns: int
+    n: int
+    arrays: dict[str, np.ndarray]
+    #: for 2-D inductive arrays, each row's largest sample by field (the pulse
+    #: search's first pass, made by the NaN/inf check's pass over the samples); or None
+    row_max: dict[str, np.ndarray] | None = None
 
 
 def as_acceleration_block(item) -> AccelerationBlock:

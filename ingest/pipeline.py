@@ -17,11 +17,12 @@ import numpy as np
 from . import schema as sch
 from .aligned import DEFAULT_WINDOW_S as ALIGNED_WINDOW_S
 from .aligned import AlignedHistories, align
+from .framing import source_name
 from .impacts import CROSSING_ZONE_M, LATERAL_WINDOW_S, Impacts, _nans, impacts_joined, zone_windows
 from .kinematics import MIN_SPEED_KMH, WheelKinematics, axle_spacings_m, pair_wheels
 from .model import Installation, Passage, RecordingResult, wheels_from_rows
 from .pulses import PulseDetector
-from .reader import _source_name, iter_blocks, read_installation
+from .reader import iter_blocks, read_installation
 
 #: A pause in wheel pulses longer than this ends a passage (s); recording-format.md
 #: says "a few seconds". Axles 25 m apart at 30 km/h are 3 s apart.
@@ -61,7 +62,7 @@ def process_file(path, *, keep_aligned: bool = False, detector: PulseDetector | 
     for block in iter_blocks(path, installation):
         processor.feed(block)
     passages = processor.finish()
-    return RecordingResult(_source_name(path), installation, tuple(passages))
+    return RecordingResult(source_name(path), installation, tuple(passages))
 
 
 def _copy_rows(part: np.ndarray, lo: int, hi: int, out: np.ndarray) -> None:

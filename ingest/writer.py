@@ -119,7 +119,7 @@ def raw_mcap(records: list, *, magic_start: bool = True, magic_end: bool = True)
     from mcap.data_stream import RecordBuilder
     from mcap.records import Footer
 
-    from .reader import MAGIC
+    from .framing import MAGIC
 
     builder = RecordBuilder()
     if not any(isinstance(r, Footer) for r in records):
