@@ -8,7 +8,7 @@ from datetime import timedelta
 from typing import Any, Literal
 from zoneinfo import available_timezones
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, field_validator, model_validator
 
 CROSSING_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"
 OBJECT_ID_PATTERN = r"^[0-9a-f]{32}$"
@@ -35,12 +35,34 @@ def _finite(value: float) -> float:
 class KeyCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
     role: Role
+    expires_at: AwareDatetime | None = Field(
+        default=None, description="the key is refused from this time on (ISO 8601 with a zone); absent: until revoked")
 
 
 class KeyCreated(BaseModel):
     key: str = Field(description="the bearer key; shown once, stored only hashed")
+    id: int = Field(description="the key's id, for GET /keys and DELETE /keys/{kid}")
     role: Role
     prefix: str
+    expires_at: str | None = None
+
+
+class KeyOut(BaseModel):
+    """A key as listed: never the key itself (only its hash is stored), its first characters as ``prefix``."""
+
+    id: int
+    role: Role
+    prefix: str = Field(description="the key's first 9 characters, to tell keys apart")
+    created_at: str
+    last_used_at: str | None = Field(description="to the minute; null: never used")
+    expires_at: str | None = Field(description="null: valid until revoked")
+    revoked_at: str | None
+    active: bool = Field(description="neither revoked nor expired")
+
+
+class KeyList(BaseModel):
+    items: list[KeyOut]
+    next: str | None = Field(description="cursor of the next page (?cursor=); null on the last page")
 
 
 class CrossingCreate(BaseModel):

@@ -74,6 +74,8 @@ class ApiKey(Base):
     role: Mapped[str] = mapped_column(String(16))
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     revoked_at: Mapped[datetime | None] = mapped_column(default=None)
+    expires_at: Mapped[datetime | None] = mapped_column(default=None)  # none: until revoked (migration 0005)
+    last_used_at: Mapped[datetime | None] = mapped_column(default=None)  # to the minute (service.core.keys)
 
 
 class Crossing(Base):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+from datetime import datetime, timedelta, timezone
 
 import pytest
 from fastapi.testclient import TestClient
@@ -96,3 +97,62 @@ def test_bodies_over_the_route_limit_answer_413_before_they_are_read(tmp_path, d
         assert upload.status_code == 413 and "SHM_MAX_UPLOAD_BYTES" in upload.json()["detail"]
         assert client.post(f"{API}/keys", json={"role": "viewer"}, headers=ADMIN).status_code == 201
         assert not list((tmp_path / "data" / "tmp").glob("*.part"))
+
+
+def test_keys_are_listed_revoked_and_expire_at_once(tmp_path, database_url, monkeypatch, capsys):
+    from service.cli import main
+    from service.db.models import ApiKey
+
+    settings = make_settings(tmp_path / "data", database_url, run_schedules=False)
+    with TestClient(create_app(settings)) as client:
+        viewer = client.post(f"{API}/keys", json={"role": "viewer"}, headers=ADMIN).json()
+        soon = (datetime.now(timezone.utc) + timedelta(hours=1)).isoformat()
+        engineer = client.post(f"{API}/keys", json={"role": "engineer", "expires_at": soon}, headers=ADMIN).json()
+        assert engineer["expires_at"] and viewer["expires_at"] is None
+        past = (datetime.now(timezone.utc) - timedelta(seconds=1)).isoformat()
+        assert client.post(f"{API}/keys", json={"role": "viewer", "expires_at": past}, headers=ADMIN).status_code == 422
+
+        assert client.get(f"{API}/crossings", headers=auth(viewer["key"])).status_code == 200
+        listing = client.get(f"{API}/keys", headers=ADMIN)
+        assert listing.status_code == 200
+        assert viewer["key"] not in listing.text and engineer["key"] not in listing.text and ADMIN_KEY not in listing.text
+        rows = {row["id"]: row for row in listing.json()["items"]}
+        assert set(rows) >= {viewer["id"], engineer["id"]} and listing.json()["next"] is None
+        assert rows[viewer["id"]]["role"] == "viewer" and rows[viewer["id"]]["last_used_at"] is not None
+        assert rows[engineer["id"]]["last_used_at"] is None and rows[engineer["id"]]["expires_at"]
+        assert all(row["active"] and row["created_at"] for row in rows.values())
+        first = client.get(f"{API}/keys", params={"limit": 1}, headers=ADMIN).json()
+        second = client.get(f"{API}/keys", params={"limit": 1, "cursor": first["next"]}, headers=ADMIN).json()
+        assert len(first["items"]) == 1 and second["items"][0]["id"] > first["items"][0]["id"]
+        assert client.get(f"{API}/keys", headers=auth(viewer["key"])).status_code == 403
+
+        assert client.delete(f"{API}/keys/{viewer['id']}", headers=auth(engineer["key"])).status_code == 403
+        assert client.delete(f"{API}/keys/{viewer['id']}", headers=ADMIN).status_code == 204
+        refused = client.get(f"{API}/crossings", headers=auth(viewer["key"]))
+        assert refused.status_code == 401 and refused.headers["www-authenticate"] == "Bearer"
+        assert client.delete(f"{API}/keys/{viewer['id']}", headers=ADMIN).status_code == 204  # already revoked
+        assert client.delete(f"{API}/keys/999999", headers=ADMIN).status_code == 404
+        admin_id = next(row["id"] for row in rows.values() if row["role"] == "admin")
+        assert client.delete(f"{API}/keys/{admin_id}", headers=ADMIN).status_code == 409  # the last admin key
+        revoked = {row["id"]: row for row in client.get(f"{API}/keys", headers=ADMIN).json()["items"]}[viewer["id"]]
+        assert revoked["revoked_at"] and not revoked["active"]
+
+        assert client.get(f"{API}/crossings", headers=auth(engineer["key"])).status_code == 200
+        with client.app.state.runtime.db.session() as session:  # as if its hour had passed
+            session.get(ApiKey, engineer["id"]).expires_at = datetime.now(timezone.utc) - timedelta(seconds=1)
+        assert client.get(f"{API}/crossings", headers=auth(engineer["key"])).status_code == 401
+
+    monkeypatch.setenv("SHM_DATA_DIR", str(tmp_path / "data"))
+    monkeypatch.setenv("SHM_DATABASE_URL", database_url)
+    capsys.readouterr()
+    assert main(["keys", "create", "--role", "viewer", "--expires-at", "2999-01-01", "--json"]) == 0
+    created = json.loads(capsys.readouterr().out)
+    assert created["expires_at"].startswith("2999-01-01T00:00:00")
+    assert main(["keys", "list", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)["keys"]
+    assert created["key"] not in json.dumps(listed)
+    assert {row["id"]: row["active"] for row in listed}[viewer["id"]] is False
+    assert main(["keys", "revoke", str(created["id"])]) == 0
+    assert main(["keys", "revoke", "999999"]) == 2
+    with TestClient(create_app(settings)) as client:
+        assert client.get(f"{API}/crossings", headers=auth(created["key"])).status_code == 401

@@ -41,6 +41,7 @@ def _endpoints(ids: dict, recording: bytes) -> list[tuple[str, str, str, dict]]:
         ("engineer", "POST", "/schedules", {"json": {"crossing_id": c, "task": "assess", "every": "P1D"}}),
         ("engineer", "DELETE", "/schedules/{schedule}", {}),
         ("admin", "POST", "/keys", {"json": {"role": "viewer"}}),
+        ("admin", "GET", "/keys", {}),
     ]
 
 
@@ -83,7 +84,7 @@ def test_role_endpoint_matrix(tmp_path, database_url, caplog):
                     assert response.headers.get("www-authenticate") == "Bearer"
         wrong = {k: v for k, v in matrix.items() if v[0] != v[1]}
         assert not wrong, wrong
-        assert len(matrix) == 16 * 5
+        assert len(matrix) == 17 * 5
 
         with client.app.state.runtime.db.session() as session:
             from sqlalchemy import select
