@@ -9,10 +9,14 @@ Per wheel, from the output-step histories (1e-4 s):
   the part taking the load (nose when facing, wing when trailing) carries
   force to the last sample of the continuous contact of the part giving it up
   after that; as [min x, max x].
-* ``max_wheel_drop_mm``: the largest fall of the wheel below its start
-  position on plain rail in the crossing zone (seed 000 Fig 18: "initial
-  points shifted to zero"); ``min_wheel_z_mm`` is the absolute lowest
-  height above the undeformed nominal rail top.
+* ``max_wheel_drop_mm`` / ``max_wheel_drop_x_m``: the largest fall of the
+  wheel relative to the rail under it (wheel minus rail displacement at the
+  wheel's x) below its start on plain rail, in the crossing zone, and where
+  it is (seed 000 section 3.3.1, Fig 18: "the vertical displacement of the
+  wheel relative to the rail", "initial points shifted to zero";
+  interfaces.md); the rail's own deflection, which grows on the crossing's
+  softer or stiffer parts, is not part of it. ``min_wheel_z_mm`` is the
+  absolute lowest height above the undeformed nominal rail top.
 * ``peak_contact_force_kN``: the largest total wheel-rail force in the zone,
   over all internal sub-steps.
 * ``contact_loss_m``: x ranges in the zone where the total force is zero.
@@ -82,7 +86,9 @@ def wheel_outputs(integ, x_out: np.ndarray, options, asm) -> list[dict]:
         else:
             tr = transition_region(x_out, fw, fn, zone)
         z = integ.observed["wheel_z"][:, b]
-        drop_mm = float(np.max(np.where(zone, z[0] - z, -np.inf)) * 1e3)
+        # gap = rail displacement under the wheel minus wheel displacement: the wheel over the rail is -gap
+        fall = np.where(zone, integ.gap_m[:, b] - integ.gap_m[0, b], -np.inf)
+        k_drop = int(np.argmax(fall))
         loss = [[round(float(min(x_out[s], x_out[e])), 4), round(float(max(x_out[s], x_out[e])), 4)]
                 for s, e in _runs(zone & (total <= 0.0))]
         fmax = integ.max_contact_force_N[:, b]
@@ -92,7 +98,8 @@ def wheel_outputs(integ, x_out: np.ndarray, options, asm) -> list[dict]:
             "impact_x_m": float(x_out[k]),
             "impact_index": k,
             "transition_region_m": tr,
-            "max_wheel_drop_mm": drop_mm,
+            "max_wheel_drop_mm": float(fall[k_drop] * 1e3),
+            "max_wheel_drop_x_m": float(x_out[k_drop]),
             "min_wheel_z_mm": float(np.min(np.where(zone, z, np.inf)) * 1e3),
             "peak_contact_force_kN": float(fmax[kf] / 1e3),
             "peak_contact_force_x_m": float(x_out[kf]),
@@ -183,6 +190,7 @@ class SimulationResult:
                 "impact_x_m": round(w["impact_x_m"], 4),
                 "impact_g": round(w["impact_g"], 2),
                 "max_wheel_drop_mm": round(w["max_wheel_drop_mm"], 3),
+                "max_wheel_drop_x_m": round(w["max_wheel_drop_x_m"], 4),
                 "min_wheel_z_mm": round(w["min_wheel_z_mm"], 3),
                 "peak_contact_force_kN": round(w["peak_contact_force_kN"], 1),
                 "peak_contact_force_x_m": round(w["peak_contact_force_x_m"], 4),

@@ -312,7 +312,8 @@ def build_case(options: SimulationOptions) -> Case:
         side = track.meta["per_side"]  # one rail's share of a shared sleeper (sim.track.moving_track)
         deflection = load * (1 / side["pad_stiffness_N_per_m"] + 1 / side["ballast_stiffness_N_per_m"])
         dampers = (side["pad_damping_Ns_per_m"], side["ballast_damping_Ns_per_m"])
-    hertz_plain = float(np.nanmax(np.where(np.isfinite(table.rise_mm[:, 0, :]), table.hertz_N_per_m15[:, 0, :], np.nan)))
+    vertical_hertz = table.hertz_N_per_m15[:, 0, :] * np.cos(table.contact_angle_rad[:, 0, :])
+    hertz_plain = float(np.nanmax(np.where(np.isfinite(table.rise_mm[:, 0, :]), vertical_hertz, np.nan)))
     approach = (load / hertz_plain) ** (2 / 3)
     k_plain = load / (deflection + approach)
     # pad and ballast dampers in series (the sleeper's own motion neglected)
@@ -390,7 +391,8 @@ def run_case(case: Case, lateral_mm: np.ndarray, solver: HHTSolver | None = None
         for modify in case.spec.rise_modifiers:
             r_mm = modify(x_sub, table.parts, r_mm)
         rise[:, b, :] = (r_mm * 1e-3).T
-        hertz[:, b, :] = (sample.hertz_N_per_m15 * case.spec.hertz_factor).T
+        # the wheel has a vertical freedom only: the load is carried by the normal force's vertical part
+        hertz[:, b, :] = (sample.vertical_hertz_N_per_m15 * case.spec.hertz_factor).T
     rise[~np.isfinite(rise)] = -1.0  # absent part: a metre below reach
     t0 = time.perf_counter()
     asm = assemble(case.track, case.vehicle, x_sub, rise, hertz, case.supports,

@@ -15,7 +15,9 @@ Convention (shared by geometry, contact and dynamics, see docs/architecture.md):
   (kinematic) trajectory is ``max_p rise_mm[p]``.
 * Penetration of part p, with the rail displaced up by ``rail_u_mm``:
   ``delta_mm = rise_mm[p] + rail_u_mm - wheel_z_mm``; normal force (Hertz)
-  ``F_N = hertz_N_per_m15[p] * (delta_mm * 1e-3) ** 1.5`` where ``delta > 0``.
+  ``F_N = hertz_N_per_m15[p] * (delta_mm * 1e-3) ** 1.5`` where ``delta > 0``;
+  its vertical part ``F_N cos(contact_angle_rad[p])`` is what the dynamics
+  applies (:attr:`ContactSample.vertical_hertz_N_per_m15`).
 """
 
 from __future__ import annotations
@@ -36,6 +38,16 @@ class ContactSample:
     contact_angle_rad: np.ndarray
     rolling_radius_m: np.ndarray
     contact_x_offset_m: np.ndarray | None = None
+
+    @property
+    def vertical_hertz_N_per_m15(self) -> np.ndarray:
+        """Coefficient of the *vertical* force from the vertical penetration, N/m^1.5: ``F_z = C cos(gamma) delta_v^1.5``.
+
+        ``hertz_N_per_m15`` gives the normal force; a model with the wheel's vertical freedom only
+        balances the load with the normal force's vertical part (as :func:`sim.contact.static.static_contact`
+        does). The lateral part, ``F_N sin(gamma)``, has no freedom to act on and is dropped.
+        """
+        return self.hertz_N_per_m15 * np.cos(self.contact_angle_rad)
 
 
 @dataclass(frozen=True)

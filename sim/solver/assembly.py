@@ -46,8 +46,11 @@ _GAP_BISECTIONS = 80
 
 
 def _gap_bracket_m(rise_m: np.ndarray, hertz: np.ndarray, load_N: float) -> tuple[float, float]:
-    top = np.max(rise_m)
-    return -top, -top + (load_N / max(np.max(hertz), 1.0)) ** (2 / 3) + 1e-6
+    # The highest part alone carries the load at the upper end: the stiffest part of all may be out of
+    # touch (a wheel on the nose's gauge corner beside a stiff wing rail), and its approach is too short.
+    top_part = int(np.argmax(rise_m))
+    top = rise_m[top_part]
+    return -top, -top + (load_N / max(hertz[top_part], 1.0)) ** (2 / 3) + 1e-6
 
 
 def solve_gaps_m(rise_m: np.ndarray, hertz: np.ndarray, load_N: float) -> np.ndarray:

@@ -1,8 +1,9 @@
 """Validation against the seeds (docs/validation.md has the table and the reasons).
 
 Targets that are reached are asserted with the seed's own range. Targets that
-are not reached are ``xfail`` tests that still assert the seed's figure, with
-the measured value and the reason in the marker; nothing is widened. The
+are not reached are strict ``xfail`` tests that still assert the seed's figure,
+with the measured value and the reason in the marker (a figure that comes
+within its tolerance then fails as XPASS); nothing is widened. The
 defaults (the VIRM-like car on the rail-beam track) are what is validated.
 """
 
@@ -45,9 +46,9 @@ def test_seed000_car_bogie_and_wheel_levels_agree_on_the_impact(facing):
         assert d["impact_x_m"] == pytest.approx(facing["impact_x_m"], abs=0.005)
 
 
-@pytest.mark.xfail(strict=False, reason=(
+@pytest.mark.xfail(strict=True, reason=(
     "measured 0.205 m, 0.016 m short of the fatigue area 0.221-0.249 m: our sensor has two peaks, the nose-contact "
-    "onset (43.2 g at 0.205 m, inside the transition 0.197-0.224 m) and the wing release (25.6 g at 0.236 m); the "
+    "onset (42.8 g at 0.205 m, inside the transition 0.197-0.224 m) and the wing release (32.4 g at 0.232 m); the "
     "seed's impact is the wing-release kind (0.231 m, after its 0.227 m end, seed 000 3.3.1). Only a 15 mm sliver of "
     "the wing-elevation ramp end (0.19-0.20 m) makes the second peak win (34.3 vs 33.6 g) with the other figures kept; "
     "not adopted as a knife-edge tuning; other designs move the transition past 0.227 m (docs/validation.md, "
@@ -57,7 +58,7 @@ def test_seed000_facing_impact_location_inside_fatigue_area(facing):
 
 
 def test_seed000_facing_impact_acceleration_inside_measured_sigma_band(facing):
-    """Seed 000 §3.2: the MBS impact lies in [mu - sigma, mu + sigma] = [29.5, 64.8] g. Ours 43 g (version-2 nose)."""
+    """Seed 000 §3.2: the MBS impact lies in [mu - sigma, mu + sigma] = [29.5, 64.8] g. Ours 42.8 g (version-2 nose)."""
     assert 29.5 <= facing["impact_g"] <= 64.8
 
 
@@ -73,9 +74,13 @@ def test_seed000_facing_peak_contact_force_comes_after_the_transition(facing):
     assert facing["peak_contact_force_x_m"] > facing["transition_region_m"][1]
 
 
-def test_seed000_facing_max_wheel_displacement(facing):
-    """Seed 000 §3.3.1: 1.71 mm (MBS), within 10 %. Ours 1.65 mm."""
+def test_seed000_facing_max_wheel_displacement_relative_to_the_rail(facing):
+    """Seed 000 §3.3.1, Fig 18: the wheel relative to the rail, start shifted to zero, falls at most
+    1.71 mm (MBS) at 0.231 m; within 10 % (the seed's MBS and FE differ by 9 %: 1.57 mm at 0.242 m) and
+    15 mm (the tolerance of the other locations). Ours 1.866 mm at 0.224 m (the absolute wheel height,
+    rail deflection included, fell 1.65 mm)."""
     assert facing["max_wheel_drop_mm"] == pytest.approx(1.71, rel=0.10)
+    assert facing["max_wheel_drop_x_m"] == pytest.approx(0.231, abs=0.015)
 
 
 def test_seed000_facing_wheel_drop_is_below_kinematic_and_in_the_transition(facing):
@@ -84,11 +89,11 @@ def test_seed000_facing_wheel_drop_is_below_kinematic_and_in_the_transition(faci
     assert 1.2 <= facing["max_wheel_drop_mm"] <= 2.4
 
 
-@pytest.mark.xfail(strict=False, reason=(
+@pytest.mark.xfail(strict=True, reason=(
     "measured: no loss of contact. Seed 000 Fig 19 (MBS) loses contact briefly near CC, DD and EE-1; the "
     "gentle version-2 nose ramp (docs/geometry.md) no longer throws the wheel (version 1 did, 0.275-0.392 m), "
     "and our smooth spline sections have no abrupt section-to-section changes. The total force does dip at the "
-    "seed's three places, not to zero: 33.9 kN at x = -0.355 m (CC-knuckle), 42.0 kN at 0.042 m (DD), 28.8 kN at "
+    "seed's three places, not to zero: 34.0 kN at x = -0.355 m (CC-knuckle), 42.0 kN at 0.042 m (DD), 28.7 kN at "
     "0.738 m (past EE-1), against the 98 kN static load"))
 def test_seed000_facing_brief_loss_of_contact(facing):
     assert facing["contact_loss_m"]
@@ -97,7 +102,7 @@ def test_seed000_facing_brief_loss_of_contact(facing):
 def test_seed000_facing_sensor_has_the_onset_and_the_wing_release_peaks():
     """The reason the location xfails (docs/validation.md, "two sensor peaks"): the largest |a_z| is the
     nose-contact onset inside the transition; a second peak follows the wing release after the transition's
-    end, where the seed's impact is (0.231 m). Measured: 43.2 g at 0.205 m and 25.6 g at 0.236 m."""
+    end, where the seed's impact is (0.231 m). Measured: 42.8 g at 0.205 m and 32.4 g at 0.232 m."""
     from sim.simulation import SimulationOptions, simulate
 
     r = simulate(SimulationOptions())
@@ -130,8 +135,8 @@ def test_seed000_trailing_transition_region(trailing):
     assert lo == pytest.approx(0.182, abs=0.01) and hi == pytest.approx(0.225, abs=0.01)
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "measured 69 g at 0.211 m; seed 95 g (within 20 %: 76-114 g). The gentle version-2 nose that brings the facing "
+@pytest.mark.xfail(strict=True, reason=(
+    "measured 68.9 g at 0.211 m; seed 95 g (within 20 %: 76-114 g). The gentle version-2 nose that brings the facing "
     "impact to the seed's 235 kN gives a trailing/facing ratio of 1.6 (seed: 95 g against a facing MBS value above "
     "the 47 g mean); a steeper nose reaching 76 g trailing pushes facing past 270 kN or the facing transition past "
     "0.227 m (102-design grid, docs/validation.md)"))
@@ -171,7 +176,7 @@ def test_seed002_anti_sleeper_mode_matches_the_linearised_model(gws_rigid):
 
     f, g, _, impact = gws_rigid
     case = build_case(seed002_options(False))
-    c = float(np.nanmax(case.table.at(np.array([impact]), 0.0).hertz_N_per_m15))
+    c = float(np.nanmax(case.table.at(np.array([impact]), 0.0).vertical_hertz_N_per_m15))
     modes = linearised_modes(case, c)
     anti = [fr for fr in modes.frequencies_hz if 150.0 < fr < 600.0]
     assert len(anti) == 1
@@ -179,7 +184,7 @@ def test_seed002_anti_sleeper_mode_matches_the_linearised_model(gws_rigid):
     assert peak == pytest.approx(anti[0], rel=0.08)
 
 
-@pytest.mark.xfail(strict=False, reason=(
+@pytest.mark.xfail(strict=True, reason=(
     "measured 374 Hz (before the per-side fix 287 Hz). Table 1 is now taken per side (rail, pad per rail; "
     "half the 244 kg sleeper on half the 90 MN/m ballast; half the wheelset), which keeps the 38 Hz full-track "
     "mode; the anti-sleeper mode then depends on the Hertz stiffness in series: 392 Hz at k_H = 1.08 GN/m "
