@@ -1,6 +1,6 @@
 """Assessment of one crossing: 1000 measured wheels, designed and worn Monte Carlo of 200 wheels each.
 
-    /work/venv/bin/python benchmarks/assess.py [--wheels 1000] [--mc 200]
+    .venv/bin/python benchmarks/assess.py [--wheels 1000] [--mc 200]
 
 Target (issue 6): at most 60 s on two cores, start-up excluded. Prints the
 time of each stage (ingest of the recordings, designed and worn Monte

@@ -1,6 +1,6 @@
 """Contact-table build time (target: <= 2 s on one core for x every 5 mm over 4 m, y every 0.5 mm over ±10 mm).
 
-Run: /work/venv/bin/python benchmarks/geometry.py [--repeat 3]
+Run: .venv/bin/python benchmarks/geometry.py [--repeat 3]
 
 Prints the build time of the default table (801 x 41 wheel positions, two
 parts) for the designed 1:9 crossing and the UK benchmark crossing, the time of

@@ -1,6 +1,6 @@
 """Ingest throughput and peak memory against a naive baseline (issue 2, "Performance").
 
-    /work/venv/bin/python benchmarks/ingest.py [--passages 150] [--compression zstd] [--block-size 500]
+    .venv/bin/python benchmarks/ingest.py [--passages 150] [--compression zstd] [--block-size 500]
 
 Generates (once, in benchmarks/out/) a recording of N passages (150 is about
 700 s of signal at 10 kHz) in blocks of --block-size samples, then measures, each in a fresh single-threaded

@@ -1,6 +1,6 @@
 """Accuracy of ingest against synthetic truth, per speed and direction.
 
-    /work/venv/bin/python benchmarks/ingest_accuracy.py
+    .venv/bin/python benchmarks/ingest_accuracy.py
 
 Each case: 5 passages of a 4-car train (16 axles), impacts drawn around the
 seed 000 statistics (47.15 +- 17.65 g, section 3.2; locations around 0.235 m),

@@ -1,6 +1,6 @@
 """Service overhead: upload-to-wheels latency and sustained ingest throughput, next to ``shm ingest``.
 
-    /work/venv/bin/python benchmarks/service.py [--files 40] [--clients 20] [--passages 1]
+    .venv/bin/python benchmarks/service.py [--files 40] [--clients 20] [--passages 1]
         [--database-url URL] [--dask tcp://127.0.0.1:58790]
 
 Writes ``--files`` one-passage recordings with ingest's synthesiser, then in

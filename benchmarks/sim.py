@@ -1,6 +1,6 @@
 """Simulator speed: one wheel passage, a 500-wheel Monte Carlo, and the same equations through solve_ivp(Radau).
 
-Run:  /work/venv/bin/python benchmarks/sim.py [--wheels 500] [--skip-radau] [--baseline REV]
+Run:  .venv/bin/python benchmarks/sim.py [--wheels 500] [--skip-radau] [--baseline REV]
 
 Targets (issue 4): one passage (4 m around the TP at 140 km/h, rail-beam track)
 <= 0.1 s on one core; 500 wheels <= 30 s on two cores. Figures are printed,

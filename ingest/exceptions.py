@@ -1,7 +1,7 @@
 """Exceptions of the ingest package.
 
     IngestError
-     └── RecordingError   an input file breaks a rule of recording-format.md
+     └── RecordingError   an input file breaks a rule of docs/spec/recording-format.md
 """
 
 

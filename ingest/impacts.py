@@ -1,6 +1,6 @@
 """Impact extraction per wheel from the acceleration of one passage (pure numpy).
 
-recording-format.md, "What a reader must do": ``impact_g`` is the largest
+docs/spec/recording-format.md, "What a reader must do": ``impact_g`` is the largest
 |a_z| (g) while the wheel is in the crossing zone x in [-0.5, 1.0] m,
 ``lateral_g`` the signed a_y (g) at that sample, ``x_m`` the wheel's x at that
 sample. The contact class follows seed 000 section 3.2 / Figure 13, rule in

@@ -1,7 +1,7 @@
 """Indicators over any set of wheels and any period (seed 000 sections 2.1, 3.2).
 
 The impact statistics and the fatigue area use regular-contact, unclipped
-wheels (interfaces.md); ``n_wheels_all`` counts every wheel that passes the
+wheels (docs/spec/interfaces.md); ``n_wheels_all`` counts every wheel that passes the
 filters and has an impact, ``irregular_contact_ratio`` is flange contacts over
 that count. The fatigue area is ``[mean - sd, mean + sd]`` of the impact
 locations (seed 000 section 2.1). Standard deviations are sample ones (ddof=1).

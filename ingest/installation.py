@@ -28,7 +28,7 @@ from .model import Installation
 
 #: Largest MCAP header record (bytes): it holds two short strings (profile, library).
 MAX_HEADER_BYTES = 64 << 10
-#: the keys of recording-format.md's installation table
+#: the keys of docs/spec/recording-format.md's installation table
 REQUIRED_KEYS = (
     "format", "crossing_id", "sample_rate_hz", "accelerometer_x_m", "accelerometer_range_g",
     "inductive_a_x_m", "inductive_b_x_m", "crossing_angle", "rail_profile",

@@ -1,7 +1,7 @@
 """Domain objects of an ingested recording: installation, wheels, passages.
 
 Times are integer nanoseconds since the Unix epoch (UTC), positions are metres
-in the crossing frame of ``recording-format.md`` (x = 0 at the nose's
+in the crossing frame of ``docs/spec/recording-format.md`` (x = 0 at the nose's
 theoretical point, +x towards the heel), accelerations are in g.
 """
 
@@ -11,7 +11,7 @@ import datetime as _dt
 from dataclasses import dataclass, field
 from typing import Any
 
-G0_M_PER_S2 = 9.80665  # standard gravity, recording-format.md rule 4
+G0_M_PER_S2 = 9.80665  # standard gravity, docs/spec/recording-format.md rule 4
 
 CONTACT_CLASSES = ("regular", "flange_nose", "flange_wing")
 DIRECTIONS = ("facing", "trailing")
@@ -127,7 +127,7 @@ class Wheel:
         return self.contact == "regular" and not self.clipped and self.impact_g is not None
 
     def to_dict(self) -> dict[str, Any]:
-        """The wheel entry of ``shm ingest --json`` (interfaces.md)."""
+        """The wheel entry of ``shm ingest --json`` (docs/spec/interfaces.md)."""
         return {
             "index": self.index,
             "time": iso_utc(self.time_ns) if self.time_ns is not None else None,

@@ -24,7 +24,7 @@ from .model import Installation, Passage, RecordingResult, wheels_from_rows
 from .pulses import PulseDetector
 from .reader import iter_blocks, read_installation
 
-#: A pause in wheel pulses longer than this ends a passage (s); recording-format.md
+#: A pause in wheel pulses longer than this ends a passage (s); docs/spec/recording-format.md
 #: says "a few seconds". Axles 25 m apart at 30 km/h are 3 s apart.
 PASSAGE_GAP_S = 4.0
 #: ... or, for slow trains, longer than the time to run this far (m): the longest
@@ -40,7 +40,7 @@ STAGE_SAMPLES = 1 << 19
 
 
 def validate_file(path) -> Installation:
-    """Check every rule of recording-format.md; return the installation.
+    """Check every rule of docs/spec/recording-format.md; return the installation.
 
     Raises :class:`ingest.exceptions.RecordingError` naming the first rule broken.
     """

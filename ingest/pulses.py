@@ -1,7 +1,7 @@
 """Wheel pulses on an inductive sensor channel (pure numpy).
 
 A flange passing the sensor gives one pulse of a few volts lasting a few
-milliseconds (recording-format.md rule 5). Detection is a two-level trigger
+milliseconds (docs/spec/recording-format.md rule 5). Detection is a two-level trigger
 (hysteresis, as in seismic on/off triggers): a pulse is a run of samples above
 ``threshold_low_v`` whose peak reaches ``threshold_high_v``. Its time is the
 centroid of ``v - threshold_low_v`` over the run: exact for any symmetric pulse

@@ -1,4 +1,4 @@
-"""The rules of recording-format.md, as the short texts errors quote.
+"""The rules of docs/spec/recording-format.md, as the short texts errors quote.
 
 Each :class:`~ingest.exceptions.RecordingError` carries one of these as its
 ``rule``; tests match on them, so they are the public names of the rules.

@@ -1,6 +1,6 @@
 """The esahm.v1 protobuf schema, built in code, and a fast block decoder.
 
-The schema is a ``google.protobuf.FileDescriptorSet`` (recording-format.md,
+The schema is a ``google.protobuf.FileDescriptorSet`` (docs/spec/recording-format.md,
 "Channels"). Blocks are decoded straight from the message bytes with numpy
 once the file's own schema has been checked to declare the expected fields;
 anything the fast path does not recognise (unpacked repeated floats, a field

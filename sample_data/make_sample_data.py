@@ -1,6 +1,6 @@
 """Make ``sample_data/``: esahm/1 recordings of two instrumented 1:9 crossings, made by the simulator.
 
-    /work/venv/bin/python sample_data/make_sample_data.py [--out sample_data] [--days 4] [--trains-per-day 3]
+    .venv/bin/python sample_data/make_sample_data.py [--out sample_data] [--days 4] [--trains-per-day 3]
 
 * ``healthy/`` crossing XO-0101-R, passed facing, designed geometry.
 * ``worn/`` crossing XO-0142-L, passed trailing (seed 000 section 4), worn and

@@ -1,4 +1,4 @@
-"""Request and response bodies (pydantic v2) of the REST API (interfaces.md, "REST API")."""
+"""Request and response bodies (pydantic v2) of the REST API (docs/spec/interfaces.md, "REST API")."""
 
 from __future__ import annotations
 
@@ -91,7 +91,7 @@ class CrossingCreate(BaseModel):
     @model_validator(mode="after")
     def _sensors_apart(self) -> "CrossingCreate":
         if self.inductive_a_x_m == self.inductive_b_x_m:
-            raise ValueError("inductive_a_x_m and inductive_b_x_m must differ (recording-format.md)")
+            raise ValueError("inductive_a_x_m and inductive_b_x_m must differ (docs/spec/recording-format.md)")
         return self
 
 

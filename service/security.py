@@ -1,4 +1,4 @@
-"""API keys: generation, hashing, roles (interfaces.md, "REST API").
+"""API keys: generation, hashing, roles (docs/spec/interfaces.md, "REST API").
 
 Keys are 256-bit random tokens (``shm_`` + url-safe base64), so a single
 SHA-256 is enough to store them: there is nothing to brute-force the way a

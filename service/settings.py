@@ -1,6 +1,6 @@
 """Settings of the service: one pydantic-settings class read from ``SHM_`` environment variables.
 
-The names and defaults of interfaces.md ("Settings") are kept exactly; the
+The names and defaults of docs/spec/interfaces.md ("Settings") are kept exactly; the
 extra ones are documented in the README's "Settings" section.
 """
 

@@ -1,7 +1,7 @@
 """Exceptions of the sim package.
 
     SimError
-     ├── ProfileError     a crossing-profiles/1 document breaks a rule of profile-format.md
+     ├── ProfileError     a crossing-profiles/1 document breaks a rule of docs/spec/profile-format.md
      └── ParameterError   an unknown effect, parameter or option, or a value out of range
 """
 

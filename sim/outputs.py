@@ -1,4 +1,4 @@
-"""Outputs with the names of the measured indicators (interfaces.md, recording-format.md).
+"""Outputs with the names of the measured indicators (docs/spec/interfaces.md, docs/spec/recording-format.md).
 
 Per wheel, from the output-step histories (1e-4 s):
 
@@ -14,7 +14,7 @@ Per wheel, from the output-step histories (1e-4 s):
   wheel's x) below its start on plain rail, in the crossing zone, and where
   it is (seed 000 section 3.3.1, Fig 18: "the vertical displacement of the
   wheel relative to the rail", "initial points shifted to zero";
-  interfaces.md); the rail's own deflection, which grows on the crossing's
+  docs/spec/interfaces.md); the rail's own deflection, which grows on the crossing's
   softer or stiffer parts, is not part of it. ``min_wheel_z_mm`` is the
   absolute lowest height above the undeformed nominal rail top.
 * ``peak_contact_force_kN``: the largest total wheel-rail force in the zone,

@@ -6,7 +6,7 @@ impact (g) and its location (m), maximum wheel drop (mm), peak contact force (kN
 (m), and the trailing transition region, impact and location; default car, rail-beam track,
 140 km/h, parameters unchanged.
 
-Run:  /work/venv/bin/python -m sim.outputs_design_sweep '{}' '{"wing_elevation_end_x_m": 0.2}'
+Run:  .venv/bin/python -m sim.outputs_design_sweep '{}' '{"wing_elevation_end_x_m": 0.2}'
 """
 
 from __future__ import annotations

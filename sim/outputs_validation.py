@@ -1,6 +1,6 @@
 """Seed-versus-model validation figures (the table of docs/validation.md).
 
-Run:  /work/venv/bin/python -m sim.outputs_validation
+Run:  .venv/bin/python -m sim.outputs_validation
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 ``assess`` is pure (no files, no simulator): the measured indicators, the
 designed and (optionally) worn simulated indicators, the per-day indicators
 and, in history mode, the reference period's measured indicators in; the
-report core of interfaces.md (``shm assess --json``) out.
+report core of docs/spec/interfaces.md (``shm assess --json``) out.
 
 Two modes (docs/comparator.md, "Modes"):
 

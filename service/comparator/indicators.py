@@ -1,6 +1,6 @@
 """Measured and simulated indicators as plain numbers, side by side.
 
-Both sides use the names of interfaces.md (`impact_g_mean`, `fatigue_area_m`,
+Both sides use the names of docs/spec/interfaces.md (`impact_g_mean`, `fatigue_area_m`,
 ...). A simulated side is a Monte Carlo of the simulator (seed 000 ran one
 wheel; we run a distribution so both sides carry a spread).
 """

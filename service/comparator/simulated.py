@@ -34,7 +34,7 @@ class SimulatedSide:
 def _options(installation, traffic, profiles, wheels: int, seed: int):
     from sim.simulation import SimulationOptions
 
-    # the simulated sensor sits where the recordings' accelerometer is (recording-format.md accelerometer_x_m),
+    # the simulated sensor sits where the recordings' accelerometer is (docs/spec/recording-format.md accelerometer_x_m),
     # not at the parameter set's 0.30 m
     return SimulationOptions(angle=installation.crossing_angle, rail=installation.rail_profile,
                              direction=traffic.direction, speed_kmh=traffic.speed_kmh_median,

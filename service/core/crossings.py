@@ -62,7 +62,7 @@ def list_crossings(*, session: Session) -> list[CrossingOut]:
 
 
 def validate_profiles_document(document: Any, *, source: str, crossing_id: str) -> None:
-    """Every rule of profile-format.md, by the simulator's own reader when it is there."""
+    """Every rule of docs/spec/profile-format.md, by the simulator's own reader when it is there."""
     if not isinstance(document, dict):
         raise InvalidRequest(f"{source}: a crossing-profiles/1 document is a JSON object")
     if document.get("format") != "crossing-profiles/1":

@@ -110,7 +110,7 @@ def revoke_key(*, session: Session, key_id: int) -> ApiKey:
 
 
 def bootstrap_admin(*, session: Session, key: str | None) -> bool:
-    """Store ``key`` as an admin key when the database has no admin key yet (interfaces.md).
+    """Store ``key`` as an admin key when the database has no admin key yet (docs/spec/interfaces.md).
 
     A revoked or expired bootstrap key is never stored again: its hash is already in the table.
     """

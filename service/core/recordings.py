@@ -26,7 +26,7 @@ POSITION_TOLERANCE_M = 0.001
 
 
 class RecordingRejected(InvalidRequest):
-    """An upload breaks a rule; ``rule`` names it (recording-format.md or the registration)."""
+    """An upload breaks a rule; ``rule`` names it (docs/spec/recording-format.md or the registration)."""
 
     def __init__(self, rule: str, detail: str = ""):
         self.rule = rule
@@ -151,7 +151,7 @@ VALIDATORS = _Validators()
 
 
 def validate_recording(path: str) -> Any:
-    """Every rule of recording-format.md, by the validator ``shm ingest`` uses, in a validator
+    """Every rule of docs/spec/recording-format.md, by the validator ``shm ingest`` uses, in a validator
     process; returns the installation."""
     outcome, value = VALIDATORS.validate(path)
     if outcome == "rejected":

@@ -2,7 +2,7 @@
 
 Every simulation the diagnosis makes runs ``sim`` itself: the rail-beam
 track fixed in space with the accelerometer where the recordings' one is
-(recording-format.md ``accelerometer_x_m``), the contact tables of the
+(docs/spec/recording-format.md ``accelerometer_x_m``), the contact tables of the
 designed crossing (or of measured profiles), the HHT-alpha solver and the
 effects of ``sim.effects`` under their diagnosis.md ids. An effect is given
 as ``(effect id, parameters)``; the diagnosis adds the simulator's own

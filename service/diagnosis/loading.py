@@ -2,7 +2,7 @@
 
 Wheels, impact times, locations and contact classes come from
 ``ingest.pipeline.process_file`` (which also validates every rule of
-recording-format.md). The histories are cut here from the validated
+docs/spec/recording-format.md). The histories are cut here from the validated
 acceleration blocks (``ingest.reader.iter_blocks``), because the diagnosis
 needs 50 ms after the impact (seed 002 Fig. 3 shows 70 ms) and the
 ingest's aligned histories keep 15 ms.

@@ -24,7 +24,7 @@ class ResponseSet:
     pre_impact_samples: int
     direction: str = "facing"
     crossing_id: str = ""
-    sensor_x_m: float = 0.30      # the accelerometer's position on the crossing (recording-format.md accelerometer_x_m)
+    sensor_x_m: float = 0.30      # the accelerometer's position on the crossing (docs/spec/recording-format.md accelerometer_x_m)
     file_index: np.ndarray | None = None   # which recording each wheel came from (the split of the noise floor)
 
     def __post_init__(self):

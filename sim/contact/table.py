@@ -4,7 +4,7 @@ Convention (shared by geometry, contact and dynamics, see docs/architecture.md):
 
 * ``x_m``: wheel centre position along the crossing frame, metres.
 * ``lateral_mm``: the wheel's lateral offset from the centred position
-  (taping line at y = +32.5 mm), positive towards +y (recording-format.md).
+  (taping line at y = +32.5 mm), positive towards +y (docs/spec/recording-format.md).
 * The wheel's vertical position ``wheel_z_mm`` is the height of the lowest
   point of its nominal rolling circle (the taping line) above z = 0, the
   nominal top of the plain rail. On undeformed plain rail a rigid wheel sits

@@ -1,7 +1,7 @@
 """The crossing running surface: cross-sections along x, shared by designed and measured crossings.
 
 A :class:`CrossingSurface` is a list of cross-sections ``z(y)`` (polylines,
-crossing frame of recording-format.md: ``x`` m from the TP, ``y`` mm from the
+crossing frame of docs/spec/recording-format.md: ``x`` m from the TP, ``y`` mm from the
 through-route gauge line, ``z`` mm up from the plain-rail top), exactly what a
 crossing-profiles/1 document holds. Designed crossings are generated as such
 sections (:mod:`sim.geometry.designed`), so every later part treats designed
@@ -241,7 +241,7 @@ def _fail(source: str, rule: str, section: int | None = None, point: int | None 
 
 
 def surface_from_document(doc: dict, source: str = "<document>") -> CrossingSurface:
-    """Validate a crossing-profiles/1 document (profile-format.md rules 1-5) and build its surface.
+    """Validate a crossing-profiles/1 document (docs/spec/profile-format.md rules 1-5) and build its surface.
 
     Raises :class:`sim.exceptions.ProfileError` naming the section and point
     (0-based indices) of the first violation.

@@ -35,7 +35,7 @@ def _passages(rng, n_per_day, days, direction, mean_g, x_mean, offset_s=0):
 def recording(tmp_path_factory):
     rng = np.random.default_rng(3)
     passages = _passages(rng, 3, 3, "trailing", 150.0, 0.225) + _passages(rng, 1, 1, "facing", 60.0, 0.23, offset_s=1800)
-    passages.sort(key=lambda p: p.start_time_ns)  # windows in time order (recording-format.md rule 3)
+    passages.sort(key=lambda p: p.start_time_ns)  # windows in time order (docs/spec/recording-format.md rule 3)
     rec = make_recording(default_installation(crossing_id="XO-T"), passages, seed=4)
     path = tmp_path_factory.mktemp("rec") / "a.mcap"
     rec.write(path)

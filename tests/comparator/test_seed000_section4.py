@@ -68,7 +68,7 @@ def test_without_profiles_wear_is_only_suspected():
 def test_seed000_section3_facing_crossing_is_as_designed():
     # Seed 000 section 3.2: 500 regular wheels, 47.15 +/- 17.65 g, fatigue area 0.221-0.249 m; the MBS impact
     # lay above the mean and inside mu +/- sigma at 0.231 m (the seed prints no value: 52 g is the
-    # illustrative figure of interfaces.md).
+    # illustrative figure of docs/spec/interfaces.md).
     measured = MeasuredIndicators(n_wheels=500, impact_g_mean=47.15, impact_g_std=17.65, fatigue_area_m=(0.221, 0.249))
     report = assess(measured, SimulatedIndicators(impact_g=52.0, impact_x_m=0.231), None)
     assert report["stage"] == "as_designed"

@@ -1,4 +1,4 @@
-"""``shm ingest`` (interfaces.md) and the indicators over wheels."""
+"""``shm ingest`` (docs/spec/interfaces.md) and the indicators over wheels."""
 
 import json
 

@@ -1,4 +1,4 @@
-"""One test per rule of recording-format.md, plus broken files (issue 2, "Tests").
+"""One test per rule of docs/spec/recording-format.md, plus broken files (issue 2, "Tests").
 
 Every invalid file must raise RecordingError naming the file and the rule, from
 both validate_file and process_file (which then returns nothing).

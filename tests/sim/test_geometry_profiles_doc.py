@@ -1,4 +1,4 @@
-"""crossing-profiles/1 documents: round trip of the designed geometry, validation (profile-format.md)."""
+"""crossing-profiles/1 documents: round trip of the designed geometry, validation (docs/spec/profile-format.md)."""
 
 import copy
 import json
