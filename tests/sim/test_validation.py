@@ -200,8 +200,10 @@ def test_seed002_anti_sleeper_mode_420_450_hz(gws_rigid):
 
 def test_seed002_flexible_wheelset_resonance_near_115_hz(gws_rigid):
     """Seed 002 §5: the wheelset's asymmetric bending brings a resonance near 115 Hz (100-130 Hz) into the
-    axle-box GWS, absent with the rigid wheelset. (The bending mode's own frequency, 115 Hz with the axle
-    held, is the effect's default: this checks that the coupled system keeps it and shows it.) Ours 113 Hz."""
+    axle-box GWS, absent with the rigid wheelset. Not a prediction: the bending mode's own frequency
+    (115 Hz with the axle held) is the effect's input, seed 002's result, as seed 002 gives no wheel or axle
+    masses or axle bending stiffness to derive it from (docs/validation.md); this checks that the coupled
+    system keeps the input mode and shows it. Ours 113 Hz."""
     f, g, _, _ = gws_rigid
     ff, gf, _ = seed002_axlebox_gws(True)
     peak = peak_near(ff, gf, 90.0, 150.0, 0.005)
