@@ -24,7 +24,7 @@ from . import rules
 from . import schema as sch
 from .blocks import DecodedBlock
 from .channels import ChannelState, ChannelTable
-from .chunkwalk import walk_records
+from .chunkwalk import indexed_records, walk_records
 from .exceptions import RecordingError
 from .framing import MESSAGE_HEAD
 from .layout import Layout
@@ -75,21 +75,29 @@ class ChunkDecoder:
         self.table = table
         self.name = table.name
 
-    def blocks(self, data) -> list[DecodedBlock]:
+    def blocks(self, data, message_indexes=()) -> list[DecodedBlock]:
         """The blocks of one decompressed chunk, validated.
 
-        The records are found by :func:`ingest.chunkwalk.walk_records`; messages
+        The records are found by :func:`ingest.chunkwalk.walk_records` (or, in
+        one go, from the chunk's ``message_indexes`` by
+        :func:`ingest.chunkwalk.indexed_records`, which proves them); messages
         are grouped per channel (file order kept within a channel) and runs of
         messages laid out like the first of the run are decoded and checked
         together with numpy (see :class:`~ingest.layout.Layout`); any other
-        message goes through :meth:`ChannelTable.decode_message` one by one. Errors of the walk (truncation,
-        short messages, unknown channels, schema and channel records) are
-        raised in file order before any block rule is checked.
+        message goes through :meth:`ChannelTable.decode_message` one by one.
+        Errors of the walk (truncation, short messages, unknown channels, schema
+        and channel records) are raised in file order before any block rule is
+        checked.
         """
         name = self.name
         channels = self.table.channels
         view = memoryview(data)
-        starts, opcodes, lengths, walk_error = walk_records(view)
+        found = indexed_records(data, message_indexes)
+        if found is not None:
+            starts, opcodes, lengths = found
+            walk_error = None
+        else:
+            starts, opcodes, lengths, walk_error = walk_records(view)
         u8 = np.frombuffer(data, dtype=np.uint8)
         if len(opcodes) and not np.logical_and.reduce(opcodes == _MESSAGE):
             return self._in_order(data, view, u8, starts, opcodes, lengths, walk_error)

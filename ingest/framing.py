@@ -38,6 +38,7 @@ _CHUNK = int(Opcode.CHUNK)
 _MESSAGE = int(Opcode.MESSAGE)
 _SCHEMA = int(Opcode.SCHEMA)
 _CHANNEL = int(Opcode.CHANNEL)
+_MESSAGE_INDEX = int(Opcode.MESSAGE_INDEX)
 #: the records :func:`data_records` yields; everything else (header, metadata, indexes,
 #: attachments) is skipped by its length
 DATA_OPCODES = frozenset({_CHUNK, _MESSAGE, _SCHEMA, _CHANNEL})
@@ -137,9 +138,11 @@ class MappedFile:
         self._view = memoryview(b"")
 
 
-def data_records(name: str, stream) -> Iterator[tuple[int, memoryview | bytes]]:
-    """``(opcode, body)`` of every chunk, message, schema and channel record of the
-    data section, in file order, up to the data end (or footer).
+def data_records(name: str, stream) -> Iterator[tuple[int, memoryview | bytes, list]]:
+    """``(opcode, body, message indexes)`` of every chunk, message, schema and channel
+    record of the data section, in file order, up to the data end (or footer). For
+    a chunk, the message indexes are the bodies of the MessageIndex records right
+    after it (what :func:`ingest.chunkwalk.indexed_records` takes); otherwise empty.
 
     Each length is checked against the bytes left and :data:`MAX_RECORD_BYTES`
     before the body is read. On a :class:`MappedFile` a body is a view of the
@@ -158,15 +161,35 @@ def data_records(name: str, stream) -> Iterator[tuple[int, memoryview | bytes]]:
         opcode, length = unpack(head)
         if length > min(MAX_RECORD_BYTES, size - stream.tell()):
             raise RecordingError(name, rules.TRUNCATED, f"record of {length} bytes")
-        if opcode in DATA_OPCODES:
+        if opcode == _CHUNK:
             record_start = stream.tell() - 9
-            yield opcode, stream.read(length)
-            if release is not None and opcode == _CHUNK:
+            body = stream.read(length)
+            yield opcode, body, _message_indexes(stream, size)
+            if release is not None:
                 release(record_start)
+        elif opcode in DATA_OPCODES:
+            yield opcode, stream.read(length), []
         elif opcode in _END_OF_DATA:
             return
         else:
             stream.seek(length, io.SEEK_CUR)
+
+
+def _message_indexes(stream, size: int) -> list:
+    """The bodies of the MessageIndex records that follow, the stream left after
+    them. One that breaks a limit is left for :func:`data_records` to refuse,
+    after the chunk's blocks, where it refused it before indexes were read."""
+    bodies = []
+    while True:
+        head = stream.read(9)
+        if len(head) < 9:
+            stream.seek(-len(head), io.SEEK_CUR)
+            return bodies
+        opcode, length = RECORD_HEAD.unpack(head)
+        if opcode != _MESSAGE_INDEX or length > min(MAX_RECORD_BYTES, size - stream.tell()):
+            stream.seek(-9, io.SEEK_CUR)
+            return bodies
+        bodies.append(stream.read(length))
 
 
 def chunk_record(name: str, body) -> Chunk:

@@ -61,9 +61,9 @@ def iter_blocks(source, installation: Installation) -> Iterator[DecodedBlock]:
     # the total limit as this module names it at the time of the call (a test lowers it)
     budget = DecompressionBudget(name, stream_size(stream), max_total_bytes=MAX_DECOMPRESSED_BYTES)
     try:
-        for opcode, body in data_records(name, stream):
+        for opcode, body, message_indexes in data_records(name, stream):
             if opcode == Opcode.CHUNK:
-                yield from chunks.blocks(decompress_chunk(name, chunk_record(name, body), budget))
+                yield from chunks.blocks(decompress_chunk(name, chunk_record(name, body), budget), message_indexes)
             elif opcode == Opcode.MESSAGE:
                 yield table.lone_message(body)
             elif opcode == Opcode.SCHEMA:
