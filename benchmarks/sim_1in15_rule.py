@@ -1,6 +1,8 @@
 """Why seed 001's designed 1:15 crossing loads harder than our 1:9 (issue 17, item 5; docs/validation.md).
 
-For each crossing: the kinematic transition and wheel drop (rigid wheel, static load), and the
+For each crossing: the kinematic transition and wheel drop (rigid wheel, static load), the slopes
+of the nose's and the wing's first-touch heights under the centred wheel at the kinematic transfer
+(their difference is the dip angle the wheel meets), and the
 dynamic peak vertical force, impact, wheel drop relative to the rail and contact loss of the
 centred wheel, facing, at 80 / 140 / 160 km/h (seed 001 RUN 8 / our default / RUN 7), with the
 default model (VIRM-like car, rail-beam track, Wei2020_VIRM_54E1); then the 1:15 and the UK
@@ -14,6 +16,8 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+
+import numpy as np
 
 # the repository first: benchmarks/sim.py would otherwise shadow the sim package
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -52,6 +56,15 @@ def _options(angle, rail, design):
     return build_contact_table(surface), kwargs
 
 
+def dip_at_transfer(table, transfer_x_m: float) -> tuple[float, float]:
+    """Slopes (mm/m) of the nose's and the wing's first-touch heights at ``transfer_x_m``, centred wheel."""
+    sample = table.at(table.x_m, 0.0)
+    i = int(np.argmin(np.abs(table.x_m - transfer_x_m)))
+    span_m = table.x_m[i + 2] - table.x_m[i - 2]
+    wing, nose = (table.parts.index(part) for part in ("wing", "nose"))
+    return tuple(float((sample.rise_mm[p, i + 2] - sample.rise_mm[p, i - 2]) / span_m) for p in (nose, wing))
+
+
 def _line(d: dict) -> str:
     return (f"{d['peak_contact_force_kN']:.0f} kN at {d['peak_contact_force_x_m']:.3f} m, {d['impact_g']:.1f} g, "
             f"drop {d['max_wheel_drop_mm']:.2f} mm at {d['max_wheel_drop_x_m']:.3f} m, "
@@ -62,8 +75,10 @@ def main() -> None:
     for name, angle, rail, design in CROSSINGS:
         table, kwargs = _options(angle, rail, design)
         k = kinematic_trajectory(table)
+        nose, wing = dip_at_transfer(table, k.transition_region_m[0])
         print(f"{name}: kinematic transition {k.transition_region_m}, drop {k.max_wheel_drop_mm:.2f} mm "
-              f"at {k.max_wheel_drop_x_m:.3f} m", flush=True)
+              f"at {k.max_wheel_drop_x_m:.3f} m; at the transfer the nose rises {nose:.1f} mm/m, the wing "
+              f"{wing:.1f} mm/m: dip {nose - wing:.1f} mrad", flush=True)
         for speed in SPEEDS_KMH:
             print(f"  {speed:.0f} km/h: {_line(simulate(SimulationOptions(speed_kmh=speed, **kwargs)).to_dict())}",
                   flush=True)
