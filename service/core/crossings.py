@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import uuid
 from typing import Any
 
 from sqlalchemy import func, select
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from service.db.models import Crossing, Profile, Recording
+from service.db.session import Database
 from service.exceptions import Conflict, InvalidRequest, NotFound
 from service.schemas import CrossingCreate, CrossingOut
 from service.storage import Storage
@@ -124,27 +127,57 @@ def _check_profiles_rules(document: dict[str, Any], *, source: str) -> None:
             raise InvalidRequest(f"{where}: rule 3: the last point lies at y >= +60 mm")
 
 
-def add_profiles(*, session: Session, storage: Storage, crossing_id: str, body: bytes) -> Profile:
-    """Validate and store a crossing-profiles/1 document; the same document again gives the same id."""
-    get_crossing(session=session, crossing_id=crossing_id)
+def parse_profiles(body: bytes, *, crossing_id: str) -> dict[str, Any]:
+    """The crossing-profiles/1 document in ``body``, checked against every rule (no database)."""
     try:
         document = json.loads(body)
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InvalidRequest(f"profiles document: not valid JSON ({exc})") from exc
+    except RecursionError:
+        # json's decoder recurses once per nesting level; a crossing-profiles/1 document nests 4 deep
+        raise InvalidRequest("profiles document: nested too deeply to be a crossing-profiles/1 document "
+                             "(sections hold points, points hold two numbers)") from None
     validate_profiles_document(document, source="profiles document", crossing_id=crossing_id)
-    staged = storage.stage_bytes(body)
-    existing = session.scalar(
-        select(Profile).where(Profile.crossing_id == crossing_id, Profile.sha256 == staged.sha256)
-    )
+    _measured_at(document)
+    return document
+
+
+def add_profiles(*, db: Database, storage: Storage, crossing_id: str, body: bytes) -> str:
+    """Validate and store a crossing-profiles/1 document; returns its id, the same for the same document.
+
+    The document is parsed and checked before any transaction (it can be large; on SQLite a write
+    transaction holds the only write lock). Two uploads of the same bytes at once: the unique
+    (crossing_id, sha256) lets one insert win, the other answers with the winner's id.
+    """
+    document = parse_profiles(body, crossing_id=crossing_id)
+    sha256 = hashlib.sha256(body).hexdigest()
+    with db.read_session() as session:
+        get_crossing(session=session, crossing_id=crossing_id)
+        existing = _same_profile(session, crossing_id, sha256)
     if existing is not None:
-        storage.discard(staged)
         return existing
-    relative = storage.commit(staged, kind="profiles", suffix=".json")
-    profile = Profile(id=uuid.uuid4().hex, crossing_id=crossing_id, sha256=staged.sha256, path=relative,
-                      kind=document.get("kind"), measured_at=_measured_at(document))
-    session.add(profile)
-    session.flush()
-    return profile
+    staged = storage.stage_bytes(body)
+    try:
+        relative = storage.commit(staged, kind="profiles", suffix=".json")
+    finally:
+        storage.discard(staged)
+    profile_id = uuid.uuid4().hex
+    try:
+        with db.session() as session:
+            session.add(Profile(id=profile_id, crossing_id=crossing_id, sha256=sha256, path=relative,
+                                kind=document.get("kind"), measured_at=_measured_at(document)))
+        return profile_id
+    except IntegrityError:
+        with db.read_session() as session:
+            existing = _same_profile(session, crossing_id, sha256)
+        if existing is None:  # not a lost race (the crossing deleted meanwhile): say so
+            raise
+        return existing
+
+
+def _same_profile(session: Session, crossing_id: str, sha256: str) -> str | None:
+    """The id of the crossing's document with these bytes, if stored."""
+    return session.scalar(select(Profile.id).where(Profile.crossing_id == crossing_id, Profile.sha256 == sha256))
 
 
 def _measured_at(document: dict[str, Any]):

@@ -65,11 +65,12 @@ def ingest_folder(runtime: Runtime, folder: Path, *, timeout_s: float = 600.0,
             continue
         crossing_id = document.get("crossing_id")
         try:
-            with runtime.db.session() as session:
-                if crossing_id and session.get(crossings_core.Crossing, crossing_id) is not None:
-                    crossings_core.add_profiles(session=session, storage=runtime.storage, crossing_id=crossing_id,
-                                                body=path.read_bytes())
-                    profiles += 1
+            with runtime.db.read_session() as session:
+                registered = bool(crossing_id) and session.get(crossings_core.Crossing, crossing_id) is not None
+            if registered:
+                crossings_core.add_profiles(db=runtime.db, storage=runtime.storage, crossing_id=crossing_id,
+                                            body=path.read_bytes())
+                profiles += 1
         except InvalidRequest as exc:
             rejected.append({"file": str(path), "error": str(exc)})
     _wait_for_jobs(runtime, job_ids, timeout_s=timeout_s, progress=progress)

@@ -3,16 +3,22 @@ durability and cleanup, jobs, one runner among several processes, pagination and
 
 from __future__ import annotations
 
+import json
 import os
 import signal
+import sqlite3
 import threading
 import time
 
 import pytest
 from fastapi.testclient import TestClient
+from sqlalchemy import func, select
 
 from service.api.app import create_app
+from service.core import crossings as crossings_core
 from service.core import recordings
+from service.db.models import Profile
+from tests.service.conftest import PG_URL
 from tests.service.factories import ADMIN_KEY, CROSSING_ID, auth, crossing_body, make_settings, write_recording
 
 pytestmark = pytest.mark.service
@@ -55,3 +61,77 @@ def test_validation_runs_outside_the_api_process(tmp_path, database_url):
                 os.kill(pid, signal.SIGCONT)
         uploader.join(60)
         assert answers and answers[0].status_code == 202, answers
+
+
+def _profiles_document() -> dict:
+    ys = [-20.0 + 10.0 * i for i in range(10)]
+    return {"format": "crossing-profiles/1", "crossing_id": CROSSING_ID, "kind": "measured",
+            "measured_at": "2026-11-02T09:30:00Z",
+            "sections": [{"x_m": x, "points_mm": [[y, -0.01 * abs(y)] for y in ys]} for x in (-0.5, 0.18, 0.6)]}
+
+
+def _profiles_url() -> str:
+    return f"{API}/crossings/{CROSSING_ID}/profiles"
+
+
+def test_deeply_nested_profiles_answer_422(tmp_path, database_url):
+    settings = make_settings(tmp_path / "data", database_url, run_schedules=False)
+    with TestClient(create_app(settings)) as client:
+        client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
+        answer = client.post(_profiles_url(), content=b"[" * 200_000 + b"]" * 200_000,
+                             headers={**ADMIN, "Content-Type": "application/json"})
+        assert answer.status_code == 422, answer.text
+        assert "nested too deeply" in answer.text
+        assert not list((tmp_path / "data" / "profiles").rglob("*.json"))
+
+
+@pytest.mark.skipif(PG_URL is not None, reason="SQLite's single write lock")
+def test_profiles_are_checked_before_the_write_transaction(tmp_path, database_url):
+    # A writer holds SQLite's write lock: a bad document is still refused at once, since it is
+    # parsed and checked before any write transaction begins (before: it waited for the lock).
+    settings = make_settings(tmp_path / "data", database_url, run_schedules=False)
+    with TestClient(create_app(settings)) as client:
+        client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
+        writer = sqlite3.connect(settings.resolved_database_url.removeprefix("sqlite:///"), isolation_level=None)
+        writer.execute("BEGIN IMMEDIATE")
+        try:
+            started = time.monotonic()
+            answer = client.post(_profiles_url(), json={**_profiles_document(), "kind": "guessed"}, headers=ADMIN)
+            assert answer.status_code == 422 and "rule 1" in answer.text
+            assert time.monotonic() - started < 5.0  # the busy timeout is 60 s
+        finally:
+            writer.execute("ROLLBACK")
+            writer.close()
+
+
+def test_same_profiles_uploaded_at_once_get_one_id(tmp_path, database_url, monkeypatch):
+    settings = make_settings(tmp_path / "data", database_url, run_schedules=False)
+    body = json.dumps(_profiles_document()).encode()
+    with TestClient(create_app(settings)) as client:
+        client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
+        barrier = threading.Barrier(4)
+        answers: list = []
+
+        def upload() -> None:
+            barrier.wait()
+            answers.append(client.post(_profiles_url(), content=body,
+                                       headers={**ADMIN, "Content-Type": "application/json"}))
+
+        threads = [threading.Thread(target=upload) for _ in range(4)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join(60)
+        assert [a.status_code for a in answers] == [201] * 4, [a.text for a in answers]
+        assert len({a.json()["id"] for a in answers}) == 1
+
+        # The race made certain: the other upload commits between this one's check and its insert.
+        real = crossings_core._same_profile
+        calls = iter(range(1_000))
+        monkeypatch.setattr(crossings_core, "_same_profile",
+                            lambda *args: None if next(calls) == 0 else real(*args))
+        again = client.post(_profiles_url(), content=body, headers={**ADMIN, "Content-Type": "application/json"})
+        assert again.status_code == 201 and again.json()["id"] == answers[0].json()["id"]
+        runtime = client.app.state.runtime
+        with runtime.db.read_session() as session:
+            assert session.scalar(select(func.count()).select_from(Profile)) == 1
