@@ -1,10 +1,12 @@
-"""Ingest throughput and peak memory against a naive baseline (issue 2, "Performance").
+"""Ingest throughput and peak memory against the generic decoder (issue 2 "Performance", issue 21).
 
-    .venv/bin/python benchmarks/ingest.py [--passages 150] [--compression zstd] [--block-size 500]
+    python benchmarks/ingest.py [--passages 150] [--hours 24] [--compression zstd] [--block-size 500] [--profile]
 
-Generates (once, in benchmarks/out/) a recording of N passages (150 is about
-700 s of signal at 10 kHz) in blocks of --block-size samples, then measures, each in a fresh single-threaded
-process with start-up and imports excluded from the time:
+Generates (once, in benchmarks/out/) a 24-hour-like recording: N passages
+(150 is about 750 s of signal at 10 kHz) spread over --hours, each a
+triggered window written with the project's own writer (ingest.writer) in
+blocks of --block-size samples, then measures, each in a fresh
+single-threaded process with start-up and imports excluded from the time:
 
 * decompress: every chunk read and decompressed, nothing else (the share of
           the work both readers must pay);
@@ -16,17 +18,21 @@ process with start-up and imports excluded from the time:
 Prints signal seconds / CPU seconds of the work ("x real time on one core";
 CPU time, because the machine is shared and wall time depends on the load;
 wall time is printed too; the best of --repeat runs, the three kinds run in
-turn so that a load spike weighs on each alike), the ratio full/naive,
-and peak resident memory (ru_maxrss) of each process and its increase over the
-process after imports. Run with --passages 600 to see memory stay flat with a
-file four times larger.
+turn so that a load spike weighs on each alike), the ratio full/naive against
+the targets (2000 x real time, goal 3000 x; 2 x the generic decoder; peak
+under 100 MB), and peak resident memory (VmHWM) of each process and its
+increase over the process after imports. Run with --passages 600 to see
+memory stay flat with a file four times larger. --profile also prints the
+full ingest's cProfile (functions by their own time).
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import json
 import os
+import pstats
 import resource
 import subprocess
 import sys
@@ -51,7 +57,7 @@ def rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def generate(path: Path, n_passages: int, compression: str, block_size: int = 500) -> dict:
+def generate(path: Path, n_passages: int, compression: str, block_size: int = 500, hours: float = 24.0) -> dict:
     """Write the benchmark file passage by passage (bounded memory); returns its facts."""
     sys.path.insert(0, str(ROOT))
     import numpy as np
@@ -85,11 +91,11 @@ def generate(path: Path, n_passages: int, compression: str, block_size: int = 50
                 w.add_block(sch.INDUCTIVE_TOPIC, b[0], inst.sample_rate_hz, list(b[1:]))
             signal_s += len(rec.windows[0].z) / inst.sample_rate_hz
             n_wheels += len(axles)
-            start += int(60e9)  # one train a minute, recorded as triggered windows
+            start += int(hours * 3600e9 / n_passages)  # the trains evenly over the day, as triggered windows
         w.finish()
     tmp.rename(path)
     facts = {"passages": n_passages, "wheels": n_wheels, "signal_s": signal_s, "bytes": path.stat().st_size,
-             "compression": compression, "block_size": block_size}
+             "compression": compression, "block_size": block_size, "hours": hours}
     path.with_suffix(".json").write_text(json.dumps(facts))
     return facts
 
@@ -146,7 +152,7 @@ def measure(kind: str, path: str) -> dict:
                     else:
                         out += len(chunk)
             return {"uncompressed_bytes": out}
-    else:
+    else:  # full, or profile: the full ingest under cProfile
         from ingest.indicators import compute_indicators
         from ingest.pipeline import process_file
 
@@ -156,46 +162,60 @@ def measure(kind: str, path: str) -> dict:
             return {"wheels": len(result.wheels), "passages": len(result.passages), "n_wheels_regular": ind["n_wheels"]}
 
     before = rss_mb()
+    profile = cProfile.Profile() if kind == "profile" else None
+    if profile is not None:
+        profile.enable()
     start, cpu_start = time.perf_counter(), time.process_time()
     info = work()
     cpu = time.process_time() - cpu_start
     elapsed = time.perf_counter() - start
+    if profile is not None:
+        profile.disable()
+        pstats.Stats(profile, stream=sys.stdout).sort_stats("tottime").print_stats(25)
     return {"kind": kind, "cpu_s": cpu, "wall_s": elapsed, "peak_rss_mb": rss_mb(), "rss_after_imports_mb": before, **info}
 
 
 def run_child(kind: str, path: Path) -> dict:
+    """One measurement in a fresh process pinned to one core; what it printed
+    before its result (the profile) is passed on."""
     env = dict(os.environ, **ONE_CORE_ENV)
     cmd = [sys.executable, __file__, "--measure", kind, str(path)]
     if sys.platform.startswith("linux"):
         cmd = ["taskset", "-c", "0"] + cmd
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    *printed, result = done.stdout.strip().splitlines()
+    if printed:
+        print("\n".join(printed))
+    return json.loads(result)
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--passages", type=int, default=150)
+    parser.add_argument("--hours", type=float, default=24.0, help="the span the passages are spread over")
     parser.add_argument("--compression", default="zstd", choices=["zstd", "lz4", "none"])
     # 500 samples (50 ms at 10 kHz): the file on which the naive baseline runs at about 1000 x real time on this
     # machine, the reference the issue states its target against (docs/ingest.md, "Performance": the sweep)
     parser.add_argument("--block-size", type=int, default=500,
                         help="samples per message (esahm/1 leaves it to the device) [500: 50 ms at 10 kHz]")
     parser.add_argument("--repeat", type=int, default=3, help="runs per kind; the best time is reported")
+    parser.add_argument("--profile", action="store_true", help="also print the full ingest's cProfile")
     parser.add_argument("--measure", nargs=2, metavar=("KIND", "FILE"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.measure:
         print(json.dumps(measure(*args.measure)))
         return 0
     OUT.mkdir(parents=True, exist_ok=True)
-    path = OUT / f"bench_{args.passages}_{args.compression}_b{args.block_size}.mcap"
+    path = OUT / f"bench_{args.passages}_{args.compression}_b{args.block_size}_{args.hours:g}h.mcap"
     if not path.exists():
         t = time.perf_counter()
-        generate(path, args.passages, None if args.compression == "none" else args.compression, args.block_size)
+        generate(path, args.passages, None if args.compression == "none" else args.compression, args.block_size,
+                 args.hours)
         print(f"generated {path} in {time.perf_counter() - t:.1f} s", file=sys.stderr)
     facts = json.loads(path.with_suffix(".json").read_text())
     print(f"file: {path.name}: {facts['passages']} passages, {facts['wheels']} wheels, "
           f"{facts['signal_s']:.1f} s of signal at 10 kHz, {facts['bytes'] / 1e6:.1f} MB ({facts['compression']}, "
-          f"{facts.get('block_size', 1000)}-sample blocks)")
+          f"{facts['block_size']}-sample blocks, over {facts['hours']:g} h)")
     results = {}
     kinds = ("decompress", "naive", "full")
     # the kinds interleaved, so that the other users' load weighs on each alike
@@ -212,12 +232,21 @@ def main() -> int:
         print(f"{kind:10s}: {best['cpu_s']:.3f} s CPU ({best['wall_s']:.3f} s wall) = {rt:6.0f} x real time on one core   "
               f"peak RSS {best['peak_rss_mb']:.0f} MB (after imports {best['rss_after_imports_mb']:.0f} MB)")
     ratio = results["naive"]["cpu_s"] / results["full"]["cpu_s"]
-    print(f"full ingest / naive baseline speed: {ratio:.2f} x   (targets: full >= 2000 x real time, >= 2 x naive, peak < 200 MB)")
+    full_rt = facts["signal_s"] / results["full"]["cpu_s"]
+    peak = results["full"]["peak_rss_mb"]
+    print(f"full ingest / naive baseline speed: {ratio:.2f} x")
+    for what, value, target, met in (
+            ("full ingest, x real time", f"{full_rt:.0f}", ">= 2000 (goal 3000)", full_rt >= 2000),
+            ("full ingest / generic decoder", f"{ratio:.2f}", ">= 2", ratio >= 2),
+            ("full ingest peak RSS, MB", f"{peak:.0f}", "< 100", peak < 100)):
+        print(f"  target {what}: {value} {target}: {'met' if met else 'NOT met'}")
     share = results["decompress"]["cpu_s"] / results["naive"]["cpu_s"]
     print(f"reading + decompressing the chunks alone (paid by both): {results['decompress']['cpu_s']:.3f} s CPU"
           f" = {share:.0%} of the naive baseline; 2 x naive leaves the full ingest "
           f"{results['naive']['cpu_s'] / 2 - results['decompress']['cpu_s']:.3f} s for everything else")
     print(f"full ingest found {results['full']['wheels']} wheels in {results['full']['passages']} passages (truth {facts['wheels']})")
+    if args.profile:
+        run_child("profile", path)
     return 0
 
 

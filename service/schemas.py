@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 import re
 from datetime import timedelta
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 from zoneinfo import available_timezones
 
-from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, field_validator
 
 CROSSING_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"
 OBJECT_ID_PATTERN = r"^[0-9a-f]{32}$"
@@ -19,6 +19,10 @@ TIMEZONES = frozenset(available_timezones())
 _NUMBER = r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
 _EFFECT = re.compile(rf"^[a-z][a-z0-9_]*(?::[a-z][a-z0-9_]*={_NUMBER}(?::{_NUMBER})?"
                      rf"(?:,[a-z][a-z0-9_]*={_NUMBER}(?::{_NUMBER})?)*)?$")
+# An ISO 8601 date or time as the periods take them (service.core.periods); the pattern is in the
+# OpenAPI document, so a request it allows is parsed (a day that does not exist is still a 422 rule).
+TIME_PATTERN = (r"^[0-9]{4}-[0-9]{2}-[0-9]{2}"
+                r"([T ][0-9]{2}:[0-9]{2}(:[0-9]{2}(\.[0-9]{1,6})?)?(Z|[+-][0-9]{2}:[0-9]{2})?)?$")
 
 Role = Literal["viewer", "engineer", "admin"]
 JobStatus = Literal["queued", "running", "done", "failed"]
@@ -88,11 +92,11 @@ class CrossingCreate(BaseModel):
             raise ValueError(f"{value!r} is not an IANA time zone name (such as 'UTC' or 'Europe/Amsterdam')")
         return value
 
-    @model_validator(mode="after")
-    def _sensors_apart(self) -> "CrossingCreate":
+    def sensors_apart_rule(self) -> str | None:
+        """The broken rule when both inductive sensors sit at one place (two fields: JSON Schema cannot say it)."""
         if self.inductive_a_x_m == self.inductive_b_x_m:
-            raise ValueError("inductive_a_x_m and inductive_b_x_m must differ (docs/spec/recording-format.md)")
-        return self
+            return "inductive_a_x_m and inductive_b_x_m must differ (docs/spec/recording-format.md)"
+        return None
 
 
 class CrossingOut(BaseModel):
@@ -172,8 +176,8 @@ class SimulationRequest(BaseModel):
     profiles_id: str | None = Field(default=None, pattern=OBJECT_ID_PATTERN,
                                     description="an uploaded crossing-profiles/1 document (instead of --profiles FILE)")
     lateral_mm: float = Field(default=0.0, ge=-100, le=100)
-    effect: list[str] = Field(default_factory=list, max_length=32,
-                              description="as --effect ID:key=value,... (repeatable)")
+    effect: list[Annotated[str, Field(max_length=512, json_schema_extra={"pattern": _EFFECT.pattern})]] = Field(
+        default_factory=list, max_length=32, description="as --effect ID:key=value,... (repeatable)")
     wheels: int = Field(default=1, ge=1, le=10_000)
 
     _finite_values = field_validator("speed_kmh", "lateral_mm")(_finite)
@@ -192,8 +196,9 @@ class SimulationRequest(BaseModel):
 
 class Period(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    from_: str = Field(alias="from", description="ISO 8601 date or UTC time")
-    to: str = Field(description="ISO 8601 date (inclusive day) or UTC time (exclusive)")
+    from_: str = Field(alias="from", pattern=TIME_PATTERN, max_length=40, description="ISO 8601 date or UTC time")
+    to: str = Field(pattern=TIME_PATTERN, max_length=40,
+                    description="ISO 8601 date (inclusive day) or UTC time (exclusive)")
 
 
 class ReferencePeriodOut(BaseModel):
@@ -242,3 +247,138 @@ class ScheduleOut(BaseModel):
     params: dict[str, Any]
     last_run_at: str | None
     next_run_at: str
+
+
+# Answers that carry what ingest and the comparator compute. ``extra="allow"``: docs/spec/interfaces.md lets
+# documents gain fields, and the OpenAPI document says so (additionalProperties).
+
+Contact = Literal["regular", "flange_nose", "flange_wing"]
+Direction = Literal["facing", "trailing"]
+
+
+class _Open(BaseModel):
+    model_config = ConfigDict(extra="allow", populate_by_name=True)
+
+
+class WheelOut(_Open):
+    """One wheel as ``shm ingest --json`` prints it; ``impact_g``, ``lateral_g`` in g, ``x_m`` in m from the TP."""
+
+    index: int
+    time: str | None = Field(description="impact time, ISO 8601 UTC; null when the acceleration record "
+                                          "does not cover the wheel's crossing zone")
+    speed_kmh: float
+    impact_g: float | None
+    lateral_g: float | None
+    x_m: float | None
+    contact: Contact | None
+    clipped: bool
+    direction: Direction | None = None
+    time_at_tp: str | None = Field(default=None, description="time of the wheel at x = 0, ISO 8601 UTC")
+
+
+class PassageOut(_Open):
+    start_time: str
+    end_time: str | None = None
+    direction: Direction
+    speed_kmh: float | None
+    n_wheels: int
+    n_axles: int | None = None
+    axle_spacings_m: list[float] = Field(default_factory=list)
+    wheels: list[WheelOut]
+
+
+class RecordingWheels(_Open):
+    """``GET /recordings/{rid}/wheels``: the recording as the ``recordings[]`` entry of ``shm ingest --json``."""
+
+    id: str
+    status: RecordingStatus
+    file: str = Field(description="the stored file's name (its sha256)")
+    crossing_id: str
+    passages: list[PassageOut]
+
+
+class Indicators(_Open):
+    """The indicators of ``shm ingest --json``: impact statistics and fatigue area over regular unclipped wheels."""
+
+    n_wheels: int = Field(description="regular-contact, unclipped wheels used")
+    impact_g_mean: float | None
+    impact_g_std: float | None
+    fatigue_area_m: list[float] | None = Field(description="[mean - std, mean + std] of x_m, m from the TP",
+                                               min_length=2, max_length=2)
+    fatigue_area_size_m: float | None
+    impact_x_m_mean: float | None = None
+    impact_x_m_std: float | None = None
+    n_wheels_all: int
+    irregular_contact_ratio: float | None
+    n_flange_nose: int | None = None
+    n_flange_wing: int | None = None
+    n_clipped: int | None = None
+    speed_kmh_mean: float | None = None
+
+
+class DayIndicators(Indicators):
+    day: str = Field(description="the day, ISO 8601 date, in the crossing's time zone")
+
+
+class CrossingIndicators(_Open):
+    crossing_id: str
+    from_: str | None = Field(alias="from", description="UTC time, inclusive; null: from the first wheel")
+    to: str | None = Field(description="UTC time, exclusive; null: to the last wheel")
+    direction: Direction | None
+    speed_kmh: list[float] | None = Field(description="inclusive speed band [min, max], km/h")
+    indicators: Indicators
+    per_day: list[DayIndicators]
+
+
+class CrossingWheel(WheelOut):
+    recording_id: str
+    passage_index: int = Field(description="the passage's index in its recording")
+
+
+class CrossingWheels(_Open):
+    """A page of a crossing's wheels in time order (at the TP); ``next`` is the cursor of the next page."""
+
+    crossing_id: str
+    from_: str | None = Field(alias="from")
+    to: str | None
+    items: list[CrossingWheel]
+    next: str | None = Field(description="pass as ?cursor= for the next page; null on the last page")
+
+
+class DamageSource(_Open):
+    id: str = Field(description="a damage source id of diagnosis.md")
+    rank: int
+    status: str | None = None
+    evidence: dict[str, Any] = Field(default_factory=dict)
+
+
+class Criterion(_Open):
+    criterion: str
+    text: str
+    met: bool
+    implies: str
+
+
+class SimulatedSides(_Open):
+    designed: dict[str, Any]
+    worn: dict[str, Any] | None = None
+
+
+class Report(_Open):
+    """``GET /crossings/{id}/report``: the ``shm assess --json`` document of the crossing's recordings, the job
+    that computed it, and the latest diagnosis (``diagnosis.status``: ``done`` or ``not_run``)."""
+
+    crossing_id: str
+    mode: Literal["design", "history"]
+    stage: Literal["as_designed", "moderate_degradation", "degraded", "highly_degraded"]
+    trend: str | None
+    damage_sources: list[DamageSource]
+    residuals: list[dict[str, Any]]
+    measured: dict[str, Any]
+    simulated: SimulatedSides
+    criteria: list[Criterion] = Field(default_factory=list)
+    decided_by: list[str] = Field(default_factory=list)
+    per_day: list[dict[str, Any]] = Field(default_factory=list)
+    job_id: str = Field(description="the assessment job whose result this is")
+    assessed_at: str | None
+    diagnosis: dict[str, Any]

@@ -19,6 +19,7 @@ from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 from service import __version__
 from service.api.body_limits import BodyLimitMiddleware
 from service.api.deps import OptionalCallerDep, RuntimeDep
+from service.api.locations import API_PREFIX
 from service.api.problems import add_problem_handlers, document_problems
 from service.api.routes import crossings, health, jobs, keys, recordings, schedules
 from service.logs import configure_logging
@@ -26,7 +27,6 @@ from service.metrics import HTTP_LATENCY, HTTP_REQUESTS
 from service.runtime import Runtime
 from service.settings import Settings
 
-API_PREFIX = "/api/v1"
 log = logging.getLogger("service.http")
 
 

@@ -24,6 +24,7 @@ from fastapi.responses import JSONResponse
 from fastapi.routing import APIRoute
 from pydantic import BaseModel, ConfigDict, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import compile_path
 
 from service.exceptions import Conflict, InvalidRequest, NotFound
 
@@ -80,6 +81,15 @@ def _without_server_paths(request: Request, text: str) -> str:
     return text
 
 
+def _documented_methods(app: FastAPI, path: str) -> list[str]:
+    """The methods the OpenAPI document lists for the path template that matches ``path``."""
+    for template, operations in app.openapi().get("paths", {}).items():
+        regex, _format, _convertors = compile_path(template)
+        if regex.match(path):
+            return sorted(method.upper() for method in operations)
+    return []
+
+
 def _field_errors(exc: RequestValidationError) -> list[dict[str, Any]]:
     # The rejected input is not echoed: it may be large, and a body may carry a key.
     return [{"loc": [part if isinstance(part, int) else str(part) for part in error.get("loc", ())],
@@ -93,8 +103,11 @@ def add_problem_handlers(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException):
         detail = exc.detail if isinstance(exc.detail, str) else http.HTTPStatus(exc.status_code).description
-        return problem_response(exc.status_code, _without_server_paths(request, detail),
-                                headers=getattr(exc, "headers", None))
+        headers = dict(getattr(exc, "headers", None) or {})
+        if exc.status_code == 405 and (allowed := _documented_methods(app, request.url.path)):
+            # Starlette's Allow names one route's methods; a path has one route per method here
+            headers["Allow"] = ", ".join(allowed)
+        return problem_response(exc.status_code, _without_server_paths(request, detail), headers=headers or None)
 
     @app.exception_handler(RequestValidationError)
     async def _validation(_request: Request, exc: RequestValidationError):
@@ -190,6 +203,9 @@ def document_problems(app: FastAPI, mounted: Iterable[tuple[APIRouter, str]]) ->
                 needs = _dependency_names(route) if route is not None else set()
                 if "current_caller" in needs:
                     codes.add(401)
+                elif "optional_caller" in needs:
+                    # open, and says more to a key: the key is optional ({} is "no security" in OpenAPI)
+                    operation["security"] = [{}, *operation.get("security", [])]
                 if needs & {"require_engineer", "require_admin"}:
                     codes.add(403)
                 if "{" in path:

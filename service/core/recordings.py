@@ -10,14 +10,17 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any
 
+from pydantic import ValidationError
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, selectinload
 
+from service.core.crossings import register_crossing
 from service.core.jobs import create_job
 from service.db.models import Crossing, Passage, Recording
 from service.db.session import Database
 from service.exceptions import InvalidRequest, NotFound
+from service.schemas import CrossingCreate
 from service.storage import StagedFile, Storage
 
 # Sensor positions in a recording agree with the registration within 1 mm:
@@ -165,12 +168,35 @@ def find_same_bytes(*, db: Database, sha256: str, crossing_id: str) -> Accepted 
         return None if recording is None else _same_bytes_answer(recording, crossing_id)
 
 
-def accept_upload(*, db: Database, storage: Storage, staged: StagedFile, crossing_id: str) -> Accepted:
+def registration_from_installation(installation: Any, crossing_id: str) -> CrossingCreate:
+    """The registration a recording's esahm.installation describes (``?register=true``); ``design`` empty."""
+    if installation.crossing_id != crossing_id:
+        raise RecordingRejected(
+            "crossing_id must be the crossing of the path",
+            f"recording has crossing_id {installation.crossing_id!r}, path names {crossing_id!r}",
+        )
+    try:
+        return CrossingCreate(id=crossing_id, crossing_angle=str(installation.crossing_angle),
+                              rail_profile=str(installation.rail_profile),
+                              accelerometer_x_m=float(installation.accelerometer_x_m),
+                              inductive_a_x_m=float(installation.inductive_a_x_m),
+                              inductive_b_x_m=float(installation.inductive_b_x_m))
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        raise RecordingRejected(f"the installation's {'.'.join(map(str, first['loc']))} must be one a crossing "
+                                f"can be registered with", first["msg"]) from None
+
+
+def accept_upload(*, db: Database, storage: Storage, staged: StagedFile, crossing_id: str,
+                  register: bool = False) -> Accepted:
     """Validate a staged upload completely, store it under its sha256, create its ingest job.
 
     Runs in a worker thread (validation reads the whole file). Nothing is
-    stored when a rule is broken; the staged file is always consumed.
+    stored when a rule is broken; the staged file is always consumed. With
+    ``register`` an unregistered crossing is registered from the recording's
+    installation metadata, in the transaction that stores the recording.
     """
+    registration = None
     try:
         same = find_same_bytes(db=db, sha256=staged.sha256, crossing_id=crossing_id)
         if same is not None:
@@ -180,15 +206,22 @@ def accept_upload(*, db: Database, storage: Storage, staged: StagedFile, crossin
         installation = validate_recording(str(staged.path))
         with db.read_session() as session:
             crossing = session.get(Crossing, crossing_id)
+            if crossing is None and not register:
+                raise NotFound(f"crossing {crossing_id!r} is not registered (register it with POST "
+                               "/api/v1/crossings, or upload with ?register=true to take its installation metadata)")
             if crossing is None:
-                raise NotFound(f"crossing {crossing_id!r} is not registered")
-            check_installation(installation, crossing)
+                registration = registration_from_installation(installation, crossing_id)
+            else:
+                check_installation(installation, crossing)
         relative = storage.commit(staged, kind="recordings", suffix=".mcap")
     finally:
         storage.discard(staged)
     recording_id = uuid.uuid4().hex
     try:
         with db.session() as session:
+            if registration is not None:
+                # another upload may have registered it meanwhile: the same fields pass, others are a Conflict
+                register_crossing(session=session, data=registration)
             job = create_job(
                 session=session, kind="ingest", crossing_id=crossing_id, recording_id=recording_id,
                 payload={"path": str(storage.resolve(relative)), "file": relative.rsplit("/", 1)[-1]},

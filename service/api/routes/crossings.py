@@ -6,19 +6,26 @@ from fastapi import APIRouter, HTTPException, Query, Request, Response, status
 from starlette.concurrency import run_in_threadpool
 
 from service.api.deps import CrossingId, EngineerDep, ReadSessionDep, RuntimeDep, SessionDep, ViewerDep
-from service.core import crossings, indicators, references
+from service.api.locations import API_PREFIX, LOCATION
+from service.api.negotiation import tabular, tabular_openapi
+from service.core import crossings, indicators, references, wheels
 from service.core.jobs import create_job, simulation_payload
 from service.core.schedules import diagnosis_payload
+from service.exceptions import InvalidRequest
 from service.schemas import (
+    TIME_PATTERN,
     CreatedId,
     CrossingCreate,
+    CrossingIndicators,
     CrossingOut,
+    CrossingWheels,
     DiagnosisRequest,
     JobCreated,
     Period,
     ReferencePeriodOut,
     SimulationRequest,
 )
+from service.tables import DAY_COLUMNS, WHEEL_COLUMNS, day_rows
 
 router = APIRouter(tags=["crossings"])
 
@@ -26,12 +33,16 @@ MAX_PROFILES_BYTES = 64 * 1024 * 1024
 
 
 @router.post("/crossings", status_code=status.HTTP_201_CREATED, response_model=CrossingOut,
-             responses={200: {"description": "the same registration again"}, 409: {"description": "other parameters"}})
+             responses={200: {"description": "the same registration again", "headers": LOCATION},
+                        201: {"headers": LOCATION}, 409: {"description": "other parameters"}})
 def register_crossing(body: CrossingCreate, session: SessionDep, response: Response, _: EngineerDep) -> CrossingOut:
+    if (rule := body.sensors_apart_rule()) is not None:
+        raise InvalidRequest(rule)
     crossing, created = crossings.register_crossing(session=session, data=body)
     session.commit()
     if not created:
         response.status_code = status.HTTP_200_OK
+    response.headers["Location"] = f"{API_PREFIX}/crossings/{crossing.id}"
     return crossings.crossing_out(session=session, crossing=crossing)
 
 
@@ -80,47 +91,87 @@ async def upload_profiles(crossing_id: CrossingId, request: Request, runtime: Ru
             raise HTTPException(413,
                                 f"a profiles document is at most {MAX_PROFILES_BYTES} bytes")
 
-    profile_id = await run_in_threadpool(crossings.add_profiles, db=runtime.db, storage=runtime.storage,
-                                         crossing_id=crossing_id, body=bytes(body))
-    return CreatedId(id=profile_id)
+    def store() -> str:
+        with runtime.db.session() as session:
+            return crossings.add_profiles(session=session, storage=runtime.storage, crossing_id=crossing_id,
+                                          body=bytes(body)).id
+
+    return CreatedId(id=await run_in_threadpool(store))
 
 
-@router.get("/crossings/{crossing_id}/indicators", summary="indicators over a period, and per day in the crossing's time zone")
+FromQuery = Annotated[str | None, Query(alias="from", pattern=TIME_PATTERN, max_length=40,
+                                        description="ISO 8601 date or UTC time (inclusive)")]
+ToQuery = Annotated[str | None, Query(pattern=TIME_PATTERN, max_length=40,
+                                      description="ISO 8601 date (inclusive day) or UTC time (exclusive)")]
+
+
+@router.get("/crossings/{crossing_id}/indicators", response_model=CrossingIndicators, response_model_by_alias=True,
+            summary="indicators over a period, and per day in the crossing's time zone",
+            description="`Accept: text/csv` (or Parquet) gives the per-day indicators as a table.",
+            responses=tabular_openapi())
 def crossing_indicators(
-    crossing_id: CrossingId, session: ReadSessionDep, _: ViewerDep,
-    from_: Annotated[str | None, Query(alias="from", max_length=40, description="ISO 8601 date or UTC time")] = None,
-    to: Annotated[str | None, Query(max_length=40, description="date (inclusive day) or UTC time (exclusive)")] = None,
+    crossing_id: CrossingId, request: Request, session: ReadSessionDep, _: ViewerDep,
+    from_: FromQuery = None, to: ToQuery = None,
     direction: Literal["facing", "trailing"] | None = None,
     speed_kmh_min: Annotated[float | None, Query(ge=0, le=1000)] = None,
     speed_kmh_max: Annotated[float | None, Query(ge=0, le=1000)] = None,
-) -> dict:
+) -> CrossingIndicators:
     band = None
     if speed_kmh_min is not None or speed_kmh_max is not None:
         band = (speed_kmh_min if speed_kmh_min is not None else 0.0,
                 speed_kmh_max if speed_kmh_max is not None else 1000.0)
-    return indicators.crossing_indicators(session=session, crossing_id=crossing_id, start=from_, end=to,
-                                          direction=direction, speed_kmh=band)
+    document = indicators.crossing_indicators(session=session, crossing_id=crossing_id, start=from_, end=to,
+                                              direction=direction, speed_kmh=band)
+    return tabular(request, document, day_rows(document["per_day"]), DAY_COLUMNS, f"{crossing_id}-per-day")
 
 
-@router.post("/crossings/{crossing_id}/simulations", status_code=status.HTTP_202_ACCEPTED, response_model=JobCreated)
+@router.get("/crossings/{crossing_id}/wheels", response_model=CrossingWheels, response_model_by_alias=True,
+            summary="the crossing's wheels over a period, in time order, a page at a time",
+            description="A wheel is in the period when its time at the TP is. `Accept: text/csv` gives the page as "
+                        "CSV (columns: the `shm ingest` wheel fields, `recording` is the recording's id), "
+                        "Parquet with `Accept: application/vnd.apache.parquet` when the server has pyarrow; "
+                        "the next page's URL is then in `Link: <...>; rel=\"next\"`.",
+            responses=tabular_openapi())
+def crossing_wheels(
+    crossing_id: CrossingId, request: Request, response: Response, session: ReadSessionDep, _: ViewerDep,
+    from_: FromQuery = None, to: ToQuery = None,
+    limit: Annotated[int, Query(ge=1, le=100_000, description="wheels per page")] = 10_000,
+    cursor: Annotated[str | None, Query(max_length=200, pattern=r"^[A-Za-z0-9_-]+$",
+                                        description="the previous page's next")] = None,
+) -> CrossingWheels:
+    page = wheels.crossing_wheels_page(session=session, crossing_id=crossing_id, start=from_, end=to, limit=limit,
+                                       cursor=cursor)
+    headers = {}
+    if page["next"]:
+        headers["Link"] = f'<{request.url.include_query_params(cursor=page["next"])}>; rel="next"'
+        response.headers.update(headers)
+    rows = [{**item, "recording": item["recording_id"]} for item in page["items"]]
+    return tabular(request, page, rows, WHEEL_COLUMNS, f"{crossing_id}-wheels", headers=headers)
+
+
+@router.post("/crossings/{crossing_id}/simulations", status_code=status.HTTP_202_ACCEPTED, response_model=JobCreated,
+             responses={202: {"description": "queued; the job is at Location", "headers": LOCATION}})
 def start_simulation(crossing_id: CrossingId, body: SimulationRequest, runtime: RuntimeDep, session: SessionDep,
-                     _: EngineerDep) -> JobCreated:
+                     response: Response, _: EngineerDep) -> JobCreated:
     crossing = crossings.get_crossing(session=session, crossing_id=crossing_id)
     payload = simulation_payload(session=session, storage=runtime.storage, crossing=crossing,
                                  request=body.model_dump())
     job = create_job(session=session, kind="simulation", payload=payload, crossing_id=crossing_id)
     session.commit()
     runtime.runner.submit(job.id)
+    response.headers["Location"] = f"{API_PREFIX}/jobs/{job.id}"
     return JobCreated(job_id=job.id)
 
 
-@router.post("/crossings/{crossing_id}/diagnoses", status_code=status.HTTP_202_ACCEPTED, response_model=JobCreated)
+@router.post("/crossings/{crossing_id}/diagnoses", status_code=status.HTTP_202_ACCEPTED, response_model=JobCreated,
+             responses={202: {"description": "queued; the job is at Location", "headers": LOCATION}})
 def start_diagnosis(crossing_id: CrossingId, body: DiagnosisRequest, runtime: RuntimeDep, session: SessionDep,
-                    _: EngineerDep) -> JobCreated:
+                    response: Response, _: EngineerDep) -> JobCreated:
     crossing = crossings.get_crossing(session=session, crossing_id=crossing_id)
     payload = diagnosis_payload(session=session, storage=runtime.storage, crossing=crossing,
                                 request=body.model_dump(by_alias=True))
     job = create_job(session=session, kind="diagnosis", payload=payload, crossing_id=crossing_id)
     session.commit()
     runtime.runner.submit(job.id)
+    response.headers["Location"] = f"{API_PREFIX}/jobs/{job.id}"
     return JobCreated(job_id=job.id)

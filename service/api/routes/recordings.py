@@ -1,12 +1,15 @@
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException, Request, Response, status
+from typing import Annotated
+
+from fastapi import APIRouter, HTTPException, Query, Request, Response, status
 from starlette.concurrency import run_in_threadpool
 
 from service.api.deps import CrossingId, EngineerDep, ObjectId, ReadSessionDep, RuntimeDep, ViewerDep
+from service.api.locations import API_PREFIX, LOCATION
 from service.core import crossings, recordings
 from service.metrics import UPLOAD_BYTES, UPLOADS
-from service.schemas import RecordingAccepted, RecordingOut
+from service.schemas import RecordingAccepted, RecordingOut, RecordingWheels
 from service.storage import UploadTooLarge
 
 router = APIRouter(tags=["recordings"])
@@ -18,12 +21,20 @@ _MCAP_BODY = {"requestBody": {"required": True, "content": {"application/octet-s
 @router.post(
     "/crossings/{crossing_id}/recordings", status_code=status.HTTP_202_ACCEPTED, response_model=RecordingAccepted,
     openapi_extra=_MCAP_BODY,
-    responses={200: {"description": "the same bytes were uploaded before: the same id"},
+    responses={200: {"description": "the same bytes were uploaded before: the same id", "headers": LOCATION},
+               202: {"description": "stored and queued for ingest; the recording is at Location",
+                     "headers": LOCATION},
+               404: {"description": "the crossing is not registered (and register is not true)"},
+               409: {"description": "register=true, and another upload registered the crossing meanwhile with "
+                                    "other installation metadata"},
                413: {"description": "larger than SHM_MAX_UPLOAD_BYTES"},
                422: {"description": "the recording breaks a rule (named in detail and rule)"}},
 )
-async def upload_recording(crossing_id: CrossingId, request: Request, response: Response, runtime: RuntimeDep,
-                           _: EngineerDep) -> RecordingAccepted:
+async def upload_recording(
+    crossing_id: CrossingId, request: Request, response: Response, runtime: RuntimeDep, _: EngineerDep,
+    register: Annotated[bool, Query(description="register an unregistered crossing from the recording's "
+                                                "installation metadata (design empty); never done without it")] = False,
+) -> RecordingAccepted:
     limit = runtime.settings.max_upload_bytes
     declared = request.headers.get("content-length")
     if declared and declared.isdigit() and int(declared) > limit:
@@ -34,7 +45,8 @@ async def upload_recording(crossing_id: CrossingId, request: Request, response: 
         with runtime.db.read_session() as session:
             crossings.get_crossing(session=session, crossing_id=crossing_id)
 
-    await run_in_threadpool(crossing_exists)
+    if not register:  # registered or not, the recording decides once it is read
+        await run_in_threadpool(crossing_exists)
     try:
         staged = await runtime.storage.stage_stream(request.stream(), limit_bytes=limit)
     except UploadTooLarge as exc:
@@ -42,7 +54,7 @@ async def upload_recording(crossing_id: CrossingId, request: Request, response: 
         raise HTTPException(413, str(exc)) from exc
     try:
         accepted = await run_in_threadpool(recordings.accept_upload, db=runtime.db, storage=runtime.storage,
-                                           staged=staged, crossing_id=crossing_id)
+                                           staged=staged, crossing_id=crossing_id, register=register)
     except recordings.RecordingRejected:
         UPLOADS.labels(outcome="rejected").inc()
         raise
@@ -53,6 +65,7 @@ async def upload_recording(crossing_id: CrossingId, request: Request, response: 
     else:
         UPLOADS.labels(outcome="repeat").inc()
         response.status_code = status.HTTP_200_OK
+    response.headers["Location"] = f"{API_PREFIX}/recordings/{accepted.recording_id}"
     return RecordingAccepted(id=accepted.recording_id, status=accepted.status, job_id=accepted.job_id)
 
 
@@ -66,6 +79,7 @@ def get_recording(recording_id: ObjectId, session: ReadSessionDep, _: ViewerDep)
     )
 
 
-@router.get("/recordings/{recording_id}/wheels", summary="the wheels of a recording, as in shm ingest --json")
-def recording_wheels(recording_id: ObjectId, session: ReadSessionDep, _: ViewerDep) -> dict:
+@router.get("/recordings/{recording_id}/wheels", response_model=RecordingWheels,
+            summary="the wheels of a recording, as in shm ingest --json")
+def recording_wheels(recording_id: ObjectId, session: ReadSessionDep, _: ViewerDep) -> RecordingWheels:
     return recordings.recording_wheels(session=session, recording_id=recording_id)

@@ -9,7 +9,8 @@ from service.schemas import ScheduleCreate, ScheduleOut
 router = APIRouter(tags=["schedules"])
 
 
-@router.post("/schedules", status_code=status.HTTP_201_CREATED, response_model=ScheduleOut)
+@router.post("/schedules", status_code=status.HTTP_201_CREATED, response_model=ScheduleOut,
+             responses={404: {"description": "the crossing is not registered"}})
 def create_schedule(body: ScheduleCreate, runtime: RuntimeDep, session: SessionDep, _: EngineerDep) -> ScheduleOut:
     schedule = schedules.create_schedule(session=session, data=body)
     session.commit()
