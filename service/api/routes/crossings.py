@@ -91,12 +91,9 @@ async def upload_profiles(crossing_id: CrossingId, request: Request, runtime: Ru
             raise HTTPException(413,
                                 f"a profiles document is at most {MAX_PROFILES_BYTES} bytes")
 
-    def store() -> str:
-        with runtime.db.session() as session:
-            return crossings.add_profiles(session=session, storage=runtime.storage, crossing_id=crossing_id,
-                                          body=bytes(body)).id
-
-    return CreatedId(id=await run_in_threadpool(store))
+    profile_id = await run_in_threadpool(crossings.add_profiles, db=runtime.db, storage=runtime.storage,
+                                         crossing_id=crossing_id, body=bytes(body))
+    return CreatedId(id=profile_id)
 
 
 FromQuery = Annotated[str | None, Query(alias="from", pattern=TIME_PATTERN, max_length=40,
