@@ -78,7 +78,7 @@ def test_seed000_facing_max_wheel_displacement_relative_to_the_rail(facing):
     """Seed 000 §3.3.1, Fig 18: the wheel relative to the rail, start shifted to zero, falls at most
     1.71 mm (MBS) at 0.231 m; within 10 % (the seed's MBS and FE differ by 9 %: 1.57 mm at 0.242 m) and
     15 mm (the tolerance of the other locations). Ours 1.866 mm at 0.224 m (the absolute wheel height,
-    rail deflection included, fell 1.65 mm)."""
+    rail deflection included, fell 1.65 mm at 0.263 m)."""
     assert facing["max_wheel_drop_mm"] == pytest.approx(1.71, rel=0.10)
     assert facing["max_wheel_drop_x_m"] == pytest.approx(0.231, abs=0.015)
 
