@@ -229,14 +229,13 @@ class ScheduleCreate(BaseModel):
                                    description="resimulate: {'options': SimulationRequest fields}; "
                                                "diagnose: {'baseline': Period, 'recordings': Period}")
 
-    @field_validator("every")
-    @classmethod
-    def _at_least_one_second(cls, value: timedelta) -> timedelta:
-        if value < timedelta(seconds=1):
-            raise ValueError("every must be at least PT1S")
-        if value > timedelta(days=3660):
-            raise ValueError("every must be at most 10 years")
-        return value
+    def every_rule(self) -> str | None:
+        """The broken rule when ``every`` is out of bounds (JSON Schema has no bounds for a duration)."""
+        if self.every < timedelta(seconds=1):
+            return "every must be at least PT1S"
+        if self.every > timedelta(days=3660):
+            return "every must be at most 10 years"
+        return None
 
 
 class ScheduleOut(BaseModel):

@@ -17,7 +17,9 @@ import httpx
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
+from hypothesis.errors import Unsatisfiable
 from schemathesis import GenerationMode
+from schemathesis.core.failures import FailureGroup
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 
 from service.api.problems import PROBLEM_MEDIA_TYPE, problem_type
@@ -26,8 +28,8 @@ from tests.service.server import Server
 
 pytestmark = pytest.mark.service
 
-EXAMPLES_PER_OPERATION_AND_MODE = 8
-TIME_BUDGET_S = 45.0
+EXAMPLES_PER_RUN = 6
+TIME_BUDGET_S = 40.0
 
 
 def positive_data_acceptance_beyond_schema(ctx, response, case):
@@ -56,33 +58,49 @@ def test_default_checks_pass_on_a_live_server(tmp_path, live_server):
         assert client.post("/api/v1/crossings", json=crossing_body()).status_code == 201
         recording = write_recording(tmp_path / "r.mcap").read_bytes()
         assert client.post(f"/api/v1/crossings/{CROSSING_ID}/recordings", content=recording).status_code == 202
+        # revocation is fuzzed on a key of its own: small ids are the run's own admin key
+        throwaway_key_id = client.post("/api/v1/keys", json={"role": "viewer"}).json()["id"]
     schema = schemathesis.openapi.from_url(f"{live_server.url}/openapi.json")
     failures: list[str] = []
-    statuses: list[int] = []
+    succeeded: set[str] = set()
     operations = [result.ok() for result in schema.get_all_operations()]
     started = time.monotonic()
     for operation in operations:
-        for mode in (GenerationMode.POSITIVE, GenerationMode.NEGATIVE):
+        runs = [(GenerationMode.POSITIVE, None), (GenerationMode.NEGATIVE, None)]
+        if "{crossing_id}" in operation.path:  # once more on the seeded crossing, to reach past its 404
+            runs.append((GenerationMode.POSITIVE, {"crossing_id": CROSSING_ID}))
+        if operation.label == "DELETE /api/v1/keys/{key_id}":
+            runs[0] = (GenerationMode.POSITIVE, {"key_id": throwaway_key_id})
+        for mode, fixed in runs:
             if time.monotonic() - started > TIME_BUDGET_S:
                 break
 
-            @settings(max_examples=EXAMPLES_PER_OPERATION_AND_MODE, deadline=None, database=None,
+            @settings(max_examples=EXAMPLES_PER_RUN, deadline=None, database=None,
                       derandomize=True, suppress_health_check=list(HealthCheck))
-            @given(case=operation.as_strategy(generation_mode=mode))
+            @given(case=operation.as_strategy(generation_mode=mode, path_parameters=fixed))
             def exercise(case):
                 try:
                     response = case.call_and_validate(
                         headers=headers, excluded_checks=[positive_data_acceptance],
                         additional_checks=[positive_data_acceptance_beyond_schema])
-                except AssertionError as exc:  # schemathesis's FailureGroup: keep going, report all at the end
+                except (AssertionError, FailureGroup) as exc:  # keep going, report all at the end
                     failures.append(f"{case.method} {case.formatted_path} ({mode.value}): {str(exc)[:400]}")
                     return
-                statuses.append(response.status_code)
+                if 200 <= response.status_code < 300:
+                    succeeded.add(operation.label)
 
-            exercise()
+            try:
+                exercise()
+            except Unsatisfiable:
+                # negative mode of an operation without a parameter or body: nothing can be made invalid
+                assert mode == GenerationMode.NEGATIVE, operation.label
     elapsed = time.monotonic() - started
     assert len(operations) >= 20
     assert not failures, "\n".join(failures[:8])
-    # the run did reach the API's logic, not only its 401/404/422 answers
-    assert sum(200 <= s < 300 for s in statuses) >= len(operations)
+    # the run reached the API's logic, not only its 401/404/422 answers: the operations that need no
+    # stored id succeeded, and so did the reads of the seeded crossing
+    assert {"GET /api/v1/health", "GET /api/v1/crossings", "POST /api/v1/crossings", "POST /api/v1/keys",
+            "GET /api/v1/jobs", "GET /api/v1/schedules", "DELETE /api/v1/keys/{key_id}",
+            "GET /api/v1/crossings/{crossing_id}", "GET /api/v1/crossings/{crossing_id}/wheels",
+            "GET /api/v1/crossings/{crossing_id}/indicators"} <= succeeded, sorted(succeeded)
     assert elapsed < TIME_BUDGET_S + 30

@@ -4,6 +4,7 @@ from fastapi import APIRouter, Response, status
 
 from service.api.deps import EngineerDep, ObjectId, ReadSessionDep, RuntimeDep, SessionDep, ViewerDep
 from service.core import schedules
+from service.exceptions import InvalidRequest
 from service.schemas import ScheduleCreate, ScheduleOut
 
 router = APIRouter(tags=["schedules"])
@@ -12,6 +13,8 @@ router = APIRouter(tags=["schedules"])
 @router.post("/schedules", status_code=status.HTTP_201_CREATED, response_model=ScheduleOut,
              responses={404: {"description": "the crossing is not registered"}})
 def create_schedule(body: ScheduleCreate, runtime: RuntimeDep, session: SessionDep, _: EngineerDep) -> ScheduleOut:
+    if (rule := body.every_rule()) is not None:
+        raise InvalidRequest(rule)
     schedule = schedules.create_schedule(session=session, data=body)
     session.commit()
     if runtime.schedules is not None:
