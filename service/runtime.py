@@ -5,10 +5,11 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
-from service.core.recordings import VALIDATORS
+from service.core.validation import VALIDATORS
 from service.db.migrate import upgrade_head
 from service.db.session import Database
 from service.jobs.executors import make_executor
+from service.jobs.maintenance import Maintenance
 from service.jobs.runner import JobRunner
 from service.jobs.scheduler import ScheduleRunner
 from service.settings import Settings
@@ -24,17 +25,17 @@ class Runtime:
     storage: Storage
     runner: JobRunner
     schedules: ScheduleRunner | None
+    maintenance: Maintenance | None = None
 
     @classmethod
     def start(cls, settings: Settings) -> "Runtime":
         from service.core.keys import bootstrap_admin
 
         storage = Storage(settings.data_dir)
-        storage.clean_tmp()
         VALIDATORS.start()
         url = settings.resolved_database_url
         upgrade_head(url)
-        db = Database(url)
+        db = Database(url, sqlite_synchronous=settings.sqlite_synchronous)
         with db.session() as session:
             if bootstrap_admin(session=session, key=settings.admin_key):
                 log.info("bootstrap admin key stored (from SHM_ADMIN_KEY)")
@@ -47,11 +48,15 @@ class Runtime:
         if settings.run_schedules:
             schedules = ScheduleRunner(db=db, storage=storage, runner=runner)
             schedules.start()
+        maintenance = Maintenance(db=db, storage=storage, every_s=settings.maintenance_every_s).start()
         log.info("service started", extra={"executor": runner.executor_name, "database": db.engine.dialect.name,
                                            "data_dir": str(storage.root)})
-        return cls(settings=settings, db=db, storage=storage, runner=runner, schedules=schedules)
+        return cls(settings=settings, db=db, storage=storage, runner=runner, schedules=schedules,
+                   maintenance=maintenance)
 
     def close(self) -> None:
+        if self.maintenance is not None:
+            self.maintenance.shutdown()
         if self.schedules is not None:
             self.schedules.shutdown()
         self.runner.shutdown()

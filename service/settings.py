@@ -7,6 +7,7 @@ extra ones are documented in the README's "Settings" section.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -44,6 +45,11 @@ class Settings(BaseSettings):
         default=False, description="serve /metrics without a key (default: any valid key; for a scraper on a private network)"
     )
     run_schedules: bool = Field(default=True, description="run the APScheduler schedules in this process")
+    maintenance_every_s: float = Field(
+        default=600.0, gt=0, description="seconds between clean-ups of stale partial uploads and orphan stored files")
+    sqlite_synchronous: Literal["FULL", "NORMAL"] = Field(
+        default="FULL", description="SQLite only: FULL fsyncs every commit (an answered upload survives a power "
+                                    "loss); NORMAL is faster and survives a crash of the process only")
 
     @property
     def resolved_database_url(self) -> str:

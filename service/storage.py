@@ -13,6 +13,7 @@ import hashlib
 import os
 import re
 import tempfile
+import time
 from collections.abc import AsyncIterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +23,9 @@ import anyio
 from service.exceptions import InvalidRequest
 
 CHUNK_BYTES = 1024 * 1024
+#: Seconds a partial upload or an unreferenced stored file stays untouched before it is removed:
+#: far longer than any step between a file's last write or rename and its row's commit.
+STALE_AFTER_S = 900.0
 _SHA256 = re.compile(r"^[0-9a-f]{64}$")
 
 
@@ -126,10 +130,17 @@ class Storage:
         relative = self.relative_for(kind, staged.sha256, suffix)
         final = self.resolve(relative)
         final.parent.mkdir(parents=True, exist_ok=True)
-        if final.exists():
+        try:
+            # A fresh mtime tells the orphan cleanup that a row for this file is about to be
+            # written (the cleanup only removes files untouched for its whole grace period).
+            os.utime(final)
+        except FileNotFoundError:
+            pass
+        else:
             staged.path.unlink(missing_ok=True)
             return relative
         os.replace(staged.path, final)
+        os.utime(final)
         dir_fd = os.open(final.parent, os.O_RDONLY)
         try:
             os.fsync(dir_fd)
@@ -141,16 +152,41 @@ class Storage:
     def discard(staged: StagedFile) -> None:
         staged.path.unlink(missing_ok=True)
 
-    def clean_tmp(self, *, older_than_s: float = 900.0) -> int:
-        """Remove partial uploads left by a crash (older than ``older_than_s``); returns how many."""
-        import time
+    def clean_tmp(self, *, older_than_s: float = STALE_AFTER_S) -> int:
+        """Remove partial uploads left by a crash (untouched for ``older_than_s``); returns how many.
 
+        A body still streaming in is written to, so its file stays fresh.
+        """
         removed = 0
         for leftover in self.tmp_dir.glob("upload-*.part"):
-            try:
-                if time.time() - leftover.stat().st_mtime >= older_than_s:
-                    leftover.unlink(missing_ok=True)
-                    removed += 1
-            except FileNotFoundError:
-                continue
+            if self._remove_if_untouched(leftover, older_than_s):
+                removed += 1
         return removed
+
+    def stale_stored(self, *, older_than_s: float = STALE_AFTER_S) -> list[str]:
+        """Relative paths of stored files untouched for ``older_than_s`` (orphan candidates)."""
+        now = time.time()
+        found = []
+        for kind in ("recordings", "profiles"):
+            for path in (self.root / kind).glob("??/*"):
+                try:
+                    if now - path.stat().st_mtime >= older_than_s:
+                        found.append(path.relative_to(self.root).as_posix())
+                except FileNotFoundError:
+                    continue
+        return found
+
+    def remove_orphan(self, relative: str, *, older_than_s: float = STALE_AFTER_S) -> bool:
+        """Remove a stored file no row refers to, unless it was touched meanwhile (a commit of the same
+        bytes refreshes it just before its row is inserted); True when removed."""
+        return self._remove_if_untouched(self.resolve(relative), older_than_s)
+
+    @staticmethod
+    def _remove_if_untouched(path: Path, older_than_s: float) -> bool:
+        try:
+            if time.time() - path.stat().st_mtime < older_than_s:
+                return False
+            path.unlink()
+        except FileNotFoundError:
+            return False
+        return True

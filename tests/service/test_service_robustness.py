@@ -16,8 +16,12 @@ from sqlalchemy import func, select
 
 from service.api.app import create_app
 from service.core import crossings as crossings_core
-from service.core import recordings
-from service.db.models import Profile
+from service.core import validation
+from service.db.models import Profile, Recording
+from service.db.session import Database
+from service.jobs.maintenance import clean_storage
+from service.settings import Settings
+from service.storage import STALE_AFTER_S
 from tests.service.conftest import PG_URL
 from tests.service.factories import ADMIN_KEY, CROSSING_ID, auth, crossing_body, make_settings, write_recording
 
@@ -29,7 +33,7 @@ ADMIN = auth(ADMIN_KEY)
 
 def _validator_pids(timeout_s: float = 60.0) -> list[int]:
     deadline = time.monotonic() + timeout_s
-    while len(pids := recordings.VALIDATORS.pids()) < recordings.VALIDATOR_PROCESSES:
+    while len(pids := validation.VALIDATORS.pids()) < validation.VALIDATOR_PROCESSES:
         assert time.monotonic() < deadline, "the validator processes did not start"
         time.sleep(0.05)
     return pids
@@ -135,3 +139,55 @@ def test_same_profiles_uploaded_at_once_get_one_id(tmp_path, database_url, monke
         runtime = client.app.state.runtime
         with runtime.db.read_session() as session:
             assert session.scalar(select(func.count()).select_from(Profile)) == 1
+
+
+def test_sqlite_write_engine_syncs_every_commit(tmp_path):
+    # FULL (2): an answered upload's commit is on disk before the answer; the reader is not a writer
+    db = Database(f"sqlite:///{tmp_path / 'sync.sqlite3'}")
+    try:
+        with db.engine.connect() as connection:
+            assert connection.exec_driver_sql("PRAGMA synchronous").scalar() == 2
+        assert Settings(data_dir=tmp_path).sqlite_synchronous == "FULL"
+    finally:
+        db.dispose()
+    relaxed = Database(f"sqlite:///{tmp_path / 'sync.sqlite3'}", sqlite_synchronous="NORMAL")
+    try:
+        with relaxed.engine.connect() as connection:
+            assert connection.exec_driver_sql("PRAGMA synchronous").scalar() == 1
+    finally:
+        relaxed.dispose()
+
+
+def _age(path, seconds: float) -> None:
+    past = time.time() - seconds
+    os.utime(path, (past, past))
+
+
+def test_orphan_and_partial_files_are_cleaned_while_running(tmp_path, database_url):
+    settings = make_settings(tmp_path / "data", database_url, run_schedules=False, maintenance_every_s=0.2)
+    with TestClient(create_app(settings)) as client:
+        client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
+        runtime = client.app.state.runtime
+        storage = runtime.storage
+        kept = client.post(f"{API}/crossings/{CROSSING_ID}/recordings",
+                           content=write_recording(tmp_path / "a.mcap", seed=12).read_bytes(), headers=ADMIN)
+        assert kept.status_code == 202
+        with runtime.db.read_session() as session:
+            kept_path = storage.resolve(session.get(Recording, kept.json()["id"]).path)
+        # As a crash leaves them, long ago: a renamed file whose row was never committed, a partial
+        # upload; and the same, just now (an upload between its rename and its commit).
+        old_orphan = storage.resolve(storage.commit(storage.stage_bytes(b"orphan"), kind="profiles", suffix=".json"))
+        new_orphan = storage.resolve(storage.commit(storage.stage_bytes(b"fresh"), kind="recordings", suffix=".mcap"))
+        old_part = storage.stage_bytes(b"partial").path
+        new_part = storage.stage_bytes(b"streaming").path
+        for path in (kept_path, old_orphan, old_part):
+            _age(path, STALE_AFTER_S + 60)
+        deadline = time.monotonic() + 30
+        while (old_orphan.exists() or old_part.exists()) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not old_orphan.exists() and not old_part.exists()
+        assert kept_path.exists() and new_orphan.exists() and new_part.exists()
+        # the same bytes uploaded again refresh the file, so a cleanup pass cannot take it
+        storage.commit(storage.stage_bytes(b"orphan"), kind="profiles", suffix=".json")
+        assert clean_storage(db=runtime.db, storage=storage) == {"partial_uploads": 0, "orphan_files": 0}
+        assert old_orphan.exists()
