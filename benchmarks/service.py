@@ -1,7 +1,7 @@
 """Service overhead: upload-to-wheels latency and sustained ingest throughput, next to ``shm ingest``.
 
     .venv/bin/python benchmarks/service.py [--files 40] [--clients 20] [--passages 1]
-        [--database-url URL] [--dask tcp://127.0.0.1:58790]
+        [--database-url URL] [--dask tcp://127.0.0.1:58790] [--sqlite-synchronous FULL|NORMAL]
 
 Writes ``--files`` one-passage recordings with ingest's synthesiser, then in
 the same run measures:
@@ -60,6 +60,8 @@ def main() -> int:
     parser.add_argument("--latency-runs", type=int, default=5)
     parser.add_argument("--database-url", default=None, help="default: SQLite in the temporary data folder")
     parser.add_argument("--dask", default=None, help="run jobs on this Dask scheduler")
+    parser.add_argument("--sqlite-synchronous", choices=("FULL", "NORMAL"), default="FULL",
+                        help="SHM_SQLITE_SYNCHRONOUS of the server (run both to see what FULL costs)")
     args = parser.parse_args()
 
     work = Path(tempfile.mkdtemp(prefix="shm-bench-"))
@@ -87,7 +89,8 @@ def main() -> int:
     print(f"process_file in-process (sum over files): {pipeline_s:8.3f} s  "
           f"(median {statistics.median(per_file) * 1000:.1f} ms/file)")
 
-    env = {"SHM_DATA_DIR": str(work / "data"), "SHM_ADMIN_KEY": ADMIN_KEY, "SHM_LOG_LEVEL": "WARNING"}
+    env = {"SHM_DATA_DIR": str(work / "data"), "SHM_ADMIN_KEY": ADMIN_KEY, "SHM_LOG_LEVEL": "WARNING",
+           "SHM_SQLITE_SYNCHRONOUS": args.sqlite_synchronous}
     if args.database_url:
         env["SHM_DATABASE_URL"] = args.database_url
     if args.dask:
