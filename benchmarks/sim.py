@@ -69,7 +69,7 @@ def radau_passage(rtol: float = 1e-5, atol: float = 1e-9) -> tuple[float, dict, 
         s = table.at(np.array([x]), 0.0)
         rise = np.where(np.isfinite(s.rise_mm[:, 0]), s.rise_mm[:, 0] * 1e-3, -1.0)
         d = np.clip(rise + row @ q, 0.0, None)
-        hertz = s.hertz_N_per_m15[:, 0]
+        hertz = s.vertical_hertz_N_per_m15[:, 0]  # the dynamics' law: the normal force's vertical part
         return row, float(np.sum(hertz * d**1.5)), float(np.sum(1.5 * hertz * np.sqrt(d)))
 
     def rhs(t, y):
