@@ -326,6 +326,7 @@ class CrossingIndicators(_Open):
     direction: Direction | None
     speed_kmh: list[float] | None = Field(description="inclusive speed band [min, max], km/h")
     indicators: Indicators
+    timezone: str = Field("UTC", description="the crossing's IANA time zone: the days per_day counts")
     per_day: list[DayIndicators]
 
 

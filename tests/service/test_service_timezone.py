@@ -59,5 +59,7 @@ def test_a_crossing_registered_without_a_time_zone_is_utc_and_an_unknown_zone_is
                               headers=engineer)
         assert refused.status_code == 422
         assert "Mars/Olympus_Mons" in refused.text and "timezone" in refused.text
-        schema = client.get("/openapi.json").json()["components"]["schemas"]["CrossingCreate"]["properties"]
-        assert LOS_ANGELES in schema["timezone"]["enum"] and "Mars/Olympus_Mons" not in schema["timezone"]["enum"]
+        schemas = client.get("/openapi.json").json()["components"]["schemas"]
+        accepted = schemas["CrossingCreate"]["properties"]["timezone"]["enum"]
+        assert LOS_ANGELES in accepted and "Mars/Olympus_Mons" not in accepted
+        assert "timezone" in schemas["CrossingOut"]["properties"] and "timezone" in schemas["CrossingIndicators"]["properties"]
