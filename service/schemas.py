@@ -8,7 +8,7 @@ from datetime import timedelta
 from typing import Annotated, Any, Literal
 from zoneinfo import available_timezones
 
-from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, field_validator
+from pydantic import AfterValidator, AwareDatetime, BaseModel, ConfigDict, Field, field_validator
 
 CROSSING_ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$"
 OBJECT_ID_PATTERN = r"^[0-9a-f]{32}$"
@@ -23,11 +23,28 @@ _EFFECT = re.compile(rf"^[a-z][a-z0-9_]*(?::[a-z][a-z0-9_]*={_NUMBER}(?::{_NUMBE
 # OpenAPI document, so a request it allows is parsed (a day that does not exist is still a 422 rule).
 TIME_PATTERN = (r"^[0-9]{4}-[0-9]{2}-[0-9]{2}"
                 r"([T ][0-9]{2}:[0-9]{2}(:[0-9]{2}(\.[0-9]{1,6})?)?(Z|[+-][0-9]{2}:[0-9]{2})?)?$")
+_TIME = re.compile(TIME_PATTERN)
+
+
+def time_text(value: str | None) -> str | None:
+    """``value`` when it matches TIME_PATTERN (the schema's pattern, checked here for the message's sake)."""
+    if value is not None and not _TIME.match(value):
+        raise ValueError("an ISO 8601 date (2026-11-02) or UTC time (2026-11-02T06:00:00Z) is expected")
+    return value
+
+
+TimeText = Annotated[str, AfterValidator(time_text)]
 
 Role = Literal["viewer", "engineer", "admin"]
 JobStatus = Literal["queued", "running", "done", "failed"]
 RecordingStatus = Literal["queued", "processing", "done", "failed"]
 Task = Literal["resimulate", "diagnose", "assess"]
+
+
+def _known_timezone_name(value: str) -> str:
+    if value not in TIMEZONES:
+        raise ValueError(f"{value!r} is not an IANA time zone name (such as 'UTC' or 'Europe/Amsterdam')")
+    return value
 
 
 def _finite(value: float) -> float:
@@ -85,18 +102,24 @@ class CrossingCreate(BaseModel):
 
     _finite_positions = field_validator("accelerometer_x_m", "inductive_a_x_m", "inductive_b_x_m")(_finite)
 
-    @field_validator("timezone")
-    @classmethod
-    def _known_timezone(cls, value: str) -> str:
-        if value not in TIMEZONES:
-            raise ValueError(f"{value!r} is not an IANA time zone name (such as 'UTC' or 'Europe/Amsterdam')")
-        return value
+    _known_timezone = field_validator("timezone")(_known_timezone_name)
 
     def sensors_apart_rule(self) -> str | None:
         """The broken rule when both inductive sensors sit at one place (two fields: JSON Schema cannot say it)."""
         if self.inductive_a_x_m == self.inductive_b_x_m:
             return "inductive_a_x_m and inductive_b_x_m must differ (docs/spec/recording-format.md)"
         return None
+
+
+class CrossingUpdate(BaseModel):
+    """The settings of a registered crossing that may change (its sensors and geometry may not: register anew)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    timezone: str = Field(examples=["Europe/Amsterdam"], json_schema_extra={"enum": sorted(TIMEZONES)},
+                          description="IANA time zone whose local days the per-day indicators and the trend count")
+
+    _known_timezone = field_validator("timezone")(_known_timezone_name)
 
 
 class CrossingOut(BaseModel):
@@ -196,9 +219,10 @@ class SimulationRequest(BaseModel):
 
 class Period(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    from_: str = Field(alias="from", pattern=TIME_PATTERN, max_length=40, description="ISO 8601 date or UTC time")
-    to: str = Field(pattern=TIME_PATTERN, max_length=40,
-                    description="ISO 8601 date (inclusive day) or UTC time (exclusive)")
+    from_: TimeText = Field(alias="from", max_length=40, json_schema_extra={"pattern": TIME_PATTERN},
+                            description="ISO 8601 date or UTC time")
+    to: TimeText = Field(max_length=40, json_schema_extra={"pattern": TIME_PATTERN},
+                         description="ISO 8601 date (inclusive day) or UTC time (exclusive)")
 
 
 class ReferencePeriodOut(BaseModel):

@@ -14,7 +14,7 @@ from sqlalchemy.orm import Session
 from service.db.models import Crossing, Profile, Recording
 from service.db.session import Database
 from service.exceptions import Conflict, InvalidRequest, NotFound
-from service.schemas import CrossingCreate, CrossingOut
+from service.schemas import CrossingCreate, CrossingOut, CrossingUpdate
 from service.storage import Storage
 
 _REGISTERED_FIELDS = ("crossing_angle", "rail_profile", "accelerometer_x_m", "inductive_a_x_m", "inductive_b_x_m",
@@ -29,16 +29,29 @@ def get_crossing(*, session: Session, crossing_id: str) -> Crossing:
 
 
 def register_crossing(*, session: Session, data: CrossingCreate) -> tuple[Crossing, bool]:
-    """Register a crossing; the same registration again is accepted (False), a different one is a Conflict."""
+    """Register a crossing; the same registration again is accepted (False), a different one is a Conflict.
+
+    A registration that leaves the time zone out matches whatever zone the crossing has now (it is a setting,
+    changed with :func:`update_crossing`): clients that predate the field register again as before.
+    """
     existing = session.get(Crossing, data.id)
     if existing is not None:
-        if all(getattr(existing, name) == getattr(data, name) for name in _REGISTERED_FIELDS):
+        compared = [name for name in _REGISTERED_FIELDS if name != "timezone" or "timezone" in data.model_fields_set]
+        if all(getattr(existing, name) == getattr(data, name) for name in compared):
             return existing, False
         raise Conflict(f"crossing {data.id!r} is already registered with other parameters")
     crossing = Crossing(id=data.id, **{name: getattr(data, name) for name in _REGISTERED_FIELDS})
     session.add(crossing)
     session.flush()
     return crossing, True
+
+
+def update_crossing(*, session: Session, crossing_id: str, data: CrossingUpdate) -> Crossing:
+    """Change a registered crossing's settings (its time zone); the next assessment counts the new days."""
+    crossing = get_crossing(session=session, crossing_id=crossing_id)
+    crossing.timezone = data.timezone
+    session.flush()
+    return crossing
 
 
 def crossing_out(*, session: Session, crossing: Crossing) -> CrossingOut:

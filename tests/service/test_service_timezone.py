@@ -30,8 +30,10 @@ def test_per_day_indicators_count_the_crossings_local_days(tmp_path, database_ur
         created = client.post(f"{API}/crossings", json=crossing_body(timezone=LOS_ANGELES), headers=engineer)
         assert created.status_code == 201, created.text
         assert created.json()["timezone"] == LOS_ANGELES
-        # the same registration without the time zone is another one (UTC), refused
-        assert client.post(f"{API}/crossings", json=crossing_body(), headers=engineer).status_code == 409
+        # the same registration again without the field (a client from before it) is the same; another zone is not
+        again = client.post(f"{API}/crossings", json=crossing_body(), headers=engineer)
+        assert again.status_code == 200 and again.json()["timezone"] == LOS_ANGELES
+        assert client.post(f"{API}/crossings", json=crossing_body(timezone="UTC"), headers=engineer).status_code == 409
 
         upload = client.post(f"{API}/crossings/{CROSSING_ID}/recordings", content=recording.read_bytes(),
                              headers=engineer)
@@ -63,3 +65,30 @@ def test_a_crossing_registered_without_a_time_zone_is_utc_and_an_unknown_zone_is
         accepted = schemas["CrossingCreate"]["properties"]["timezone"]["enum"]
         assert LOS_ANGELES in accepted and "Mars/Olympus_Mons" not in accepted
         assert "timezone" in schemas["CrossingOut"]["properties"] and "timezone" in schemas["CrossingIndicators"]["properties"]
+
+
+def test_the_time_zone_of_a_registered_crossing_is_changed_with_patch(tmp_path, database_url):
+    recording = write_recording(tmp_path / "a.mcap", n_passages=3, passage_every_ns=12 * HOUR_NS, seed=2)
+    with TestClient(create_app(make_settings(tmp_path / "data", database_url))) as client:
+        keys = {role: auth(client.post(f"{API}/keys", json={"role": role}, headers=ADMIN).json()["key"])
+                for role in ("viewer", "engineer")}
+        engineer = keys["engineer"]
+        # registered from the recording's installation metadata, which has no time zone: UTC
+        upload = client.post(f"{API}/crossings/{CROSSING_ID}/recordings", params={"register": "true"},
+                             content=recording.read_bytes(), headers=engineer)
+        assert upload.status_code == 202, upload.text
+        assert wait_job(client.get, upload.json()["job_id"], engineer)["status"] == "done"
+        url = f"{API}/crossings/{CROSSING_ID}"
+        assert [d["day"] for d in client.get(f"{url}/indicators", headers=engineer).json()["per_day"]] == [
+            "2026-11-02", "2026-11-03"]
+
+        assert client.patch(url, json={"timezone": LOS_ANGELES}, headers=keys["viewer"]).status_code == 403
+        assert client.patch(url, json={"timezone": "Mars/Olympus_Mons"}, headers=engineer).status_code == 422
+        assert client.patch(url, json={"crossing_angle": "1:12"}, headers=engineer).status_code == 422
+        assert client.patch(f"{API}/crossings/XO-NONE", json={"timezone": LOS_ANGELES},
+                            headers=engineer).status_code == 404
+        changed = client.patch(url, json={"timezone": LOS_ANGELES}, headers=engineer)
+        assert changed.status_code == 200, changed.text
+        assert changed.json()["timezone"] == LOS_ANGELES == client.get(url, headers=engineer).json()["timezone"]
+        assert [d["day"] for d in client.get(f"{url}/indicators", headers=engineer).json()["per_day"]] == [
+            "2026-11-01", "2026-11-02"]

@@ -3,6 +3,7 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 from fastapi import APIRouter, HTTPException, Query, Request, Response, status
+from pydantic import AfterValidator
 from starlette.concurrency import run_in_threadpool
 
 from service.api.deps import CrossingId, EngineerDep, ReadSessionDep, RuntimeDep, SessionDep, ViewerDep
@@ -14,6 +15,7 @@ from service.core.schedules import diagnosis_payload
 from service.exceptions import InvalidRequest
 from service.schemas import (
     TIME_PATTERN,
+    time_text,
     CreatedId,
     CrossingCreate,
     CrossingIndicators,
@@ -96,10 +98,12 @@ async def upload_profiles(crossing_id: CrossingId, request: Request, runtime: Ru
     return CreatedId(id=profile_id)
 
 
-FromQuery = Annotated[str | None, Query(alias="from", pattern=TIME_PATTERN, max_length=40,
-                                        description="ISO 8601 date or UTC time (inclusive)")]
-ToQuery = Annotated[str | None, Query(pattern=TIME_PATTERN, max_length=40,
-                                      description="ISO 8601 date (inclusive day) or UTC time (exclusive)")]
+FromQuery = Annotated[str | None, Query(alias="from", max_length=40, json_schema_extra={"pattern": TIME_PATTERN},
+                                        description="ISO 8601 date or UTC time (inclusive)"),
+                      AfterValidator(time_text)]
+ToQuery = Annotated[str | None, Query(max_length=40, json_schema_extra={"pattern": TIME_PATTERN},
+                                      description="ISO 8601 date (inclusive day) or UTC time (exclusive)"),
+                    AfterValidator(time_text)]
 
 
 @router.get("/crossings/{crossing_id}/indicators", response_model=CrossingIndicators, response_model_by_alias=True,

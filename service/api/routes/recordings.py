@@ -8,6 +8,7 @@ from starlette.concurrency import run_in_threadpool
 from service.api.deps import CrossingId, EngineerDep, ObjectId, ReadSessionDep, RuntimeDep, ViewerDep
 from service.api.locations import API_PREFIX, LOCATION
 from service.core import crossings, recordings
+from service.exceptions import NotFound
 from service.metrics import UPLOAD_BYTES, UPLOADS
 from service.schemas import RecordingAccepted, RecordingOut, RecordingWheels
 from service.storage import UploadTooLarge
@@ -43,7 +44,11 @@ async def upload_recording(
 
     def crossing_exists() -> None:
         with runtime.db.read_session() as session:
-            crossings.get_crossing(session=session, crossing_id=crossing_id)
+            try:
+                crossings.get_crossing(session=session, crossing_id=crossing_id)
+            except NotFound as exc:
+                raise NotFound(f"{exc} (register it with POST {API_PREFIX}/crossings, or upload with "
+                               "?register=true to take its installation metadata)") from None
 
     if not register:  # registered or not, the recording decides once it is read
         await run_in_threadpool(crossing_exists)
