@@ -37,6 +37,11 @@ class Settings(BaseSettings):
         default=1024**2, gt=0, description="larger bodies of every other request (JSON) answer 413, before parsing"
     )
     job_workers: int = Field(default=2, ge=1, description="processes of the local job pool")
+    job_poll_s: float = Field(
+        default=2.0, gt=0, description="seconds between the runner's looks at queued jobs and schedules, and "
+                                       "between other processes' tries to become the runner")
+    job_backoff_s: float = Field(
+        default=2.0, ge=0, description="wait before a job's first retry, doubled each attempt (at most 300 s)")
     job_max_attempts: int = Field(
         default=3, ge=1, description="a job interrupted or failed by a crash is retried up to this many attempts"
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 import threading
+from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -15,47 +16,114 @@ from service.jobs.registry import execute
 class Executor(Protocol):
     name: str
 
-    def submit(self, key: str, kind: str, payload: dict[str, Any], done: Callable[[dict[str, Any]], None]) -> None:
-        """Run ``execute(kind, payload)``; call ``done(outcome)`` from any thread when it finishes."""
+    def submit(self, key: str, kind: str, payload: dict[str, Any], done: Callable[[dict[str, Any]], None], *,
+               alone: bool = False) -> None:
+        """Run ``execute(kind, payload)``; call ``done(outcome)`` from any thread when it finishes.
+
+        ``alone``: run it where no other job runs (a job suspected of killing its worker), so that a
+        crash is charged to it only."""
 
     def shutdown(self) -> None: ...
 
 
+def _worker_lost(exc: BaseException, *, alone: bool) -> dict[str, Any]:
+    """The outcome of a job whose worker died; ``alone``: it was the only job in that pool, so it is
+    the one that killed it (otherwise any of the pool's jobs may have)."""
+    return {"ok": False, "error": f"worker process died: {exc}", "error_type": "WorkerLost",
+            "invalid_input": False, "retry": True, "alone": alone}
+
+
 class LocalExecutor:
-    """A ``ProcessPoolExecutor`` (spawned processes: the service process has threads, so no fork)."""
+    """A ``ProcessPoolExecutor`` (spawned processes: the service process has threads, so no fork).
+
+    A worker that dies breaks the whole pool: every job in it fails with it. Each job in a pool
+    that breaks is told whether it was the pool's only job (``alone`` in its outcome). Jobs
+    submitted ``alone`` run one at a time in a one-process pool of their own.
+    """
 
     name = "local"
 
     def __init__(self, workers: int):
         self._workers = workers
         self._lock = threading.Lock()
-        self._pool = self._new_pool()
+        self._pool = self._new_pool(workers)
+        self._members: dict[int, set[str]] = {}  # id(pool) -> keys of its unfinished jobs
+        self._broken_members: dict[int, int] = {}  # id(pool) -> how many it held when it broke
+        self._alone_queue: deque[tuple[str, str, dict[str, Any], Callable]] = deque()
+        self._alone_busy = False
+        self._closed = False
 
-    def _new_pool(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(max_workers=self._workers, mp_context=multiprocessing.get_context("spawn"))
+    @staticmethod
+    def _new_pool(workers: int) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
 
     def _replace(self, broken: ProcessPoolExecutor) -> None:
         with self._lock:
             if self._pool is broken:
-                self._pool = self._new_pool()
+                self._pool = self._new_pool(self._workers)
 
-    def submit(self, key, kind, payload, done):
+    def submit(self, key, kind, payload, done, *, alone=False):
+        if alone:
+            with self._lock:
+                self._alone_queue.append((key, kind, payload, done))
+            self._next_alone()
+            return
         pool = self._pool
         try:
-            future = pool.submit(execute, kind, payload)
+            self._run(pool, key, kind, payload, done)
         except BrokenProcessPool:
             self._replace(pool)
-            pool = self._pool
+            self._run(self._pool, key, kind, payload, done)
+
+    def _next_alone(self) -> None:
+        with self._lock:
+            if self._alone_busy or not self._alone_queue or self._closed:
+                return
+            self._alone_busy = True
+            key, kind, payload, done = self._alone_queue.popleft()
+        pool = self._new_pool(1)
+
+        def finished(outcome: dict[str, Any]) -> None:
+            pool.shutdown(wait=False)
+            with self._lock:
+                self._alone_busy = False
+            try:
+                done(outcome)
+            finally:
+                self._next_alone()
+
+        try:
+            self._run(pool, key, kind, payload, finished)
+        except Exception as exc:  # the pool could not start: the job is not lost, it is retried
+            finished({"ok": False, "error": str(exc) or type(exc).__name__, "error_type": type(exc).__name__,
+                      "invalid_input": False, "retry": True})
+
+    def _run(self, pool: ProcessPoolExecutor, key, kind, payload, done) -> None:
+        with self._lock:
+            self._members.setdefault(id(pool), set()).add(key)
+        try:
             future = pool.submit(execute, kind, payload)
+        except BaseException:
+            with self._lock:
+                self._members[id(pool)].discard(key)
+            raise
 
         def _callback(f: Future) -> None:
+            with self._lock:
+                members = self._members.get(id(pool), set())
+                if isinstance(f.exception() if not f.cancelled() else None, BrokenProcessPool):
+                    self._broken_members.setdefault(id(pool), len(members))
+                held = self._broken_members.get(id(pool), 0)
+                members.discard(key)
+                if not members:
+                    self._members.pop(id(pool), None)
+                    self._broken_members.pop(id(pool), None)
             try:
                 outcome = f.result()
             except BrokenProcessPool as exc:
                 # A worker died (killed, out of memory): replace the pool; the job may be retried.
                 self._replace(pool)
-                outcome = {"ok": False, "error": f"worker process died: {exc}", "error_type": "WorkerLost",
-                           "invalid_input": False, "retry": True}
+                outcome = _worker_lost(exc, alone=held == 1)
             except Exception as exc:  # cancelled at shutdown, or unpicklable result
                 outcome = {"ok": False, "error": str(exc) or type(exc).__name__, "error_type": type(exc).__name__,
                            "invalid_input": False, "retry": True}
@@ -64,6 +132,8 @@ class LocalExecutor:
         future.add_done_callback(_callback)
 
     def shutdown(self) -> None:
+        with self._lock:
+            self._closed = True
         self._pool.shutdown(wait=False, cancel_futures=True)
 
 
@@ -77,7 +147,9 @@ class DaskExecutor:
 
         self._client = Client(address, timeout=30, set_as_default=False)
 
-    def submit(self, key, kind, payload, done):
+    def submit(self, key, kind, payload, done, *, alone=False):
+        # Dask reschedules the tasks of a lost worker itself and fails only the task that killed
+        # workers repeatedly (KilledWorker), so ``alone`` needs nothing here.
         future = self._client.submit(execute, kind, payload, key=key, pure=False, retries=0)
 
         def _callback(f) -> None:

@@ -2,19 +2,29 @@
 
 States: ``queued`` -> ``running`` -> ``done`` | ``failed``. A job left
 ``queued`` or ``running`` by a crash is submitted again by :meth:`JobRunner.recover`
-at start (``attempts`` counts the submissions). A result is written, with its
-``store`` hook, in one transaction, and only for the attempt that is current,
-so a job run twice stores one result.
+when this process becomes the runner (``attempts`` counts the submissions). A
+result is written, with its ``store`` hook, in one transaction, and only for the
+attempt that is current, so a job run twice stores one result.
+
+Only the active runner (one per database, :mod:`service.jobs.election`) submits;
+:meth:`JobRunner.submit` claims a ``queued`` row with one conditional update, so
+a job is never handed out twice. :meth:`JobRunner.poll` submits the queued jobs
+whose time has come: new jobs other processes created, jobs put back because
+the executor was unreachable, and retries after their backoff
+(``backoff_s`` doubled per attempt, at most ``max_backoff_s``). A worker crash
+is charged only to a job that was alone in its pool; the others of a broken
+pool get their attempt back and run again alone, one at a time.
 """
 
 from __future__ import annotations
 
 import logging
 import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
-from sqlalchemy import select
+from sqlalchemy import select, update
 
 from service.db.models import Job, Recording, utcnow
 from service.db.session import Database
@@ -25,12 +35,22 @@ from service.metrics import JOBS_FINISHED, JOBS_SUBMITTED
 log = logging.getLogger("service.jobs")
 
 
+#: Queued jobs looked at per poll (oldest first); the rest wait for the next poll.
+POLL_BATCH = 200
+
+
 class JobRunner:
-    def __init__(self, *, db: Database, executor: Executor, max_attempts: int):
+    def __init__(self, *, db: Database, executor: Executor, max_attempts: int, backoff_s: float = 2.0,
+                 max_backoff_s: float = 300.0, active: bool = True):
         self._db = db
         self._executor = executor
         self._max_attempts = max_attempts
+        self._backoff_s = backoff_s
+        self._max_backoff_s = max_backoff_s
+        self.active = active
         self._lock = threading.Lock()
+        self._not_before: dict[str, float] = {}  # job id -> time.monotonic() before which it is not submitted
+        self._suspects: set[str] = set()  # jobs of a pool that broke: run alone
         self._closed = False
         self._idle = threading.Condition()
         self._in_flight = 0
@@ -42,45 +62,73 @@ class JobRunner:
     def executor_name(self) -> str:
         return self._executor.name
 
+    def backoff_s(self, attempts: int) -> float:
+        """Seconds before a retry after ``attempts`` charged attempts: doubled each time, capped."""
+        return min(self._max_backoff_s, self._backoff_s * 2 ** max(attempts - 1, 0))
+
     def submit(self, job_id: str) -> None:
-        """Mark the job running (one more attempt) and hand it to the executor."""
-        with self._db.session() as session:
-            job = session.get(Job, job_id)
-            if job is None or job.status in ("done", "failed"):
+        """Claim a queued job (one more attempt) and hand it to the executor; nothing when this process
+        is not the active runner (the runner's poll takes it), or the job is not queued or not due."""
+        if not self.active or self._closed:
+            return
+        with self._lock:
+            if self._not_before.get(job_id, 0.0) > time.monotonic():
                 return
-            job.status = "running"
-            job.attempts += 1
-            job.started_at = utcnow()
-            job.error = None
+            self._not_before.pop(job_id, None)
+        with self._db.session() as session:
+            claimed = session.execute(
+                update(Job).where(Job.id == job_id, Job.status == "queued")
+                .values(status="running", attempts=Job.attempts + 1, started_at=utcnow(), error=None)
+            ).rowcount
+            if not claimed:
+                return
+            job = session.get(Job, job_id)
             attempt = job.attempts
             kind, payload = job.kind, dict(job.payload)
             if job.recording_id:
                 recording = session.get(Recording, job.recording_id)
                 if recording is not None:
                     recording.status = "processing"
+        alone = job_id in self._suspects
         with self._idle:
             self._in_flight += 1
         JOBS_SUBMITTED.labels(kind=kind).inc()
         log.info("job submitted", extra={"job_id": job_id, "kind": kind, "attempt": attempt,
-                                         "executor": self._executor.name})
+                                         "executor": self._executor.name, "alone": alone})
         try:
             self._executor.submit(f"{kind}-{job_id}-{attempt}", kind, payload,
-                                  lambda outcome: self._hand_over(job_id, attempt, outcome))
+                                  lambda outcome: self._hand_over(job_id, attempt, outcome), alone=alone)
         except Exception:
-            # The executor is unreachable (Dask scheduler gone, pool shut down): the job stays
-            # queued in the database and is submitted again at the next start.
+            # The executor is unreachable (Dask scheduler gone, pool shut down): the job goes back to
+            # queued, its attempt not counted, and the poll tries it again after the backoff.
             log.exception("job could not be submitted", extra={"job_id": job_id, "kind": kind})
+            delay = self.backoff_s(1)
             with self._db.session() as session:
                 job = session.get(Job, job_id)
                 if job is not None and job.status == "running" and job.attempts == attempt:
                     job.status, job.attempts = "queued", attempt - 1
-                    job.error = "not submitted: the executor was unreachable; retried at the next start"
+                    job.error = f"not submitted: the executor was unreachable; tried again in {delay:g} s"
                     recording = session.get(Recording, job.recording_id) if job.recording_id else None
                     if recording is not None:
                         recording.status = "queued"
+            with self._lock:
+                self._not_before[job_id] = time.monotonic() + delay
             with self._idle:
                 self._in_flight -= 1
                 self._idle.notify_all()
+
+    def poll(self) -> int:
+        """Submit the queued jobs that are due (oldest first); returns how many were looked at."""
+        if not self.active or self._closed:
+            return 0
+        with self._db.read_session() as session:
+            job_ids = list(session.scalars(select(Job.id).where(Job.status == "queued")
+                                           .order_by(Job.created_at, Job.id).limit(POLL_BATCH)))
+        now = time.monotonic()
+        for job_id in job_ids:
+            if self._not_before.get(job_id, 0.0) <= now:
+                self.submit(job_id)
+        return len(job_ids)
 
     def _hand_over(self, job_id: str, attempt: int, outcome: dict[str, Any]) -> None:
         try:
@@ -94,13 +142,20 @@ class JobRunner:
         try:
             if self._closed:
                 return  # shutting down: the job stays "running" and is retried at the next start
-            retry = False
+            retry = again = False
             with self._db.session() as session:
                 job = session.get(Job, job_id, with_for_update=True)
                 if job is None or job.status != "running" or job.attempts != attempt:
                     return  # an older attempt finishing late; the current one decides
                 recording = session.get(Recording, job.recording_id) if job.recording_id else None
-                if outcome.get("ok"):
+                if outcome.get("error_type") == "WorkerLost" and outcome.get("alone") is False:
+                    # Its pool broke with other jobs in it: which one killed the worker is not known,
+                    # so this attempt is not charged; it runs again alone, where a crash is its own.
+                    job.status, job.attempts = "queued", attempt - 1
+                    job.error = outcome.get("error")
+                    self._suspects.add(job_id)
+                    again = True
+                elif outcome.get("ok"):
                     result = outcome["result"]
                     store = JOB_KINDS[job.kind].store
                     if store:
@@ -123,9 +178,14 @@ class JobRunner:
                         recording.status, recording.error = "failed", job.error
                 job.finished_at = utcnow() if job.status in ("done", "failed") else None
                 status, kind = job.status, job.kind
+            if status in ("done", "failed"):
+                self._suspects.discard(job_id)
             JOBS_FINISHED.labels(kind=kind, status=status).inc()
             log.info("job finished", extra={"job_id": job_id, "kind": kind, "status": status, "attempt": attempt})
             if retry:
+                with self._lock:
+                    self._not_before[job_id] = time.monotonic() + self.backoff_s(attempt)
+            if again:
                 self.submit(job_id)
         except Exception:
             log.exception("recording the outcome of a job failed", extra={"job_id": job_id})
@@ -135,7 +195,10 @@ class JobRunner:
                 self._idle.notify_all()
 
     def recover(self) -> list[str]:
-        """Resubmit the jobs a crash left ``queued`` or ``running``; fail those out of attempts."""
+        """Resubmit the jobs a crash left ``queued`` or ``running``; fail those out of attempts.
+
+        Called when this process becomes the runner: a ``running`` job then belongs to no live runner.
+        """
         resubmit: list[str] = []
         with self._db.session() as session:
             jobs = session.scalars(

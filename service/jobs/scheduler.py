@@ -48,6 +48,16 @@ class ScheduleRunner:
                           args=[schedule_id], id=schedule_id, replace_existing=True,
                           next_run_time=max(next_run_at, now))
 
+    def sync(self) -> None:
+        """Follow the table: add schedules other processes created, drop those they deleted."""
+        with self._db.read_session() as session:
+            entries = {s.id: (s.every_s, s.next_run_at) for s in list_schedules(session=session)}
+        running = set(self.job_ids())
+        for schedule_id in running - set(entries):
+            self.removed(schedule_id)
+        for schedule_id in set(entries) - running:
+            self._add(schedule_id, *entries[schedule_id])
+
     def added(self, schedule: Schedule) -> None:
         self._add(schedule.id, schedule.every_s, schedule.next_run_at)
 

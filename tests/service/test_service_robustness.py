@@ -4,12 +4,14 @@ durability and cleanup, jobs, one runner among several processes, pagination and
 from __future__ import annotations
 
 import json
+import logging
 import os
 import signal
 import sqlite3
 import threading
 import time
 
+import httpx
 import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import func, select
@@ -17,13 +19,19 @@ from sqlalchemy import func, select
 from service.api.app import create_app
 from service.core import crossings as crossings_core
 from service.core import validation
+from service.core.jobs import create_job
 from service.db.models import Profile, Recording
+from service.db.migrate import upgrade_head
 from service.db.session import Database
+from service.jobs.executors import LocalExecutor
 from service.jobs.maintenance import clean_storage
+from service.jobs.runner import JobRunner
 from service.settings import Settings
 from service.storage import STALE_AFTER_S
 from tests.service.conftest import PG_URL
-from tests.service.factories import ADMIN_KEY, CROSSING_ID, auth, crossing_body, make_settings, write_recording
+from tests.service.server import Server
+from tests.service.factories import (ADMIN_KEY, CROSSING_ID, auth, crossing_body, make_settings, wait_job,
+                                     write_recording)
 
 pytestmark = pytest.mark.service
 
@@ -191,3 +199,143 @@ def test_orphan_and_partial_files_are_cleaned_while_running(tmp_path, database_u
         storage.commit(storage.stage_bytes(b"orphan"), kind="profiles", suffix=".json")
         assert clean_storage(db=runtime.db, storage=storage) == {"partial_uploads": 0, "orphan_files": 0}
         assert old_orphan.exists()
+
+
+class _FailingExecutor:
+    """Answers every job with a retryable failure at once, and notes when each was submitted."""
+
+    name = "fake"
+
+    def __init__(self) -> None:
+        self.submitted: list[float] = []
+
+    def submit(self, key, kind, payload, done, *, alone=False):
+        self.submitted.append(time.monotonic())
+        done({"ok": False, "error": "transient", "error_type": "OSError", "invalid_input": False, "retry": True})
+
+    def shutdown(self) -> None:
+        pass
+
+
+def _job_database(database_url: str) -> Database:
+    upgrade_head(database_url)
+    return Database(database_url)
+
+
+def test_a_retry_waits_its_backoff(database_url):
+    db = _job_database(database_url)
+    executor = _FailingExecutor()
+    runner = JobRunner(db=db, executor=executor, max_attempts=3, backoff_s=0.5)
+    try:
+        with db.session() as session:
+            job_id = create_job(session=session, kind="simulation", payload={}).id
+        runner.submit(job_id)
+        assert runner.wait_idle(10)
+        runner.poll()  # due only after the backoff
+        assert len(executor.submitted) == 1
+        time.sleep(0.6)
+        runner.poll()
+        assert runner.wait_idle(10)
+        assert len(executor.submitted) == 2
+        assert executor.submitted[1] - executor.submitted[0] >= 0.5
+        assert runner.backoff_s(2) == 1.0 and runner.backoff_s(20) == 300.0  # doubled, capped
+        runner.poll()  # the second retry waits twice as long
+        assert len(executor.submitted) == 2
+    finally:
+        runner.shutdown()
+        db.dispose()
+
+
+def test_a_job_put_back_to_queued_is_polled_again(tmp_path, database_url):
+    settings = make_settings(tmp_path / "data", database_url, dask=None, job_poll_s=0.2, job_backoff_s=0.2)
+    recording = write_recording(tmp_path / "a.mcap", seed=13)
+    with TestClient(create_app(settings)) as client:
+        client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
+        runner = client.app.state.runtime.runner
+        runner._executor.shutdown()  # as if the pool or cluster were gone
+        answer = client.post(f"{API}/crossings/{CROSSING_ID}/recordings", content=recording.read_bytes(),
+                             headers=ADMIN).json()
+        job = client.get(f"{API}/jobs/{answer['job_id']}", headers=ADMIN).json()
+        assert job["status"] == "queued" and "unreachable" in job["error"]
+        runner._executor = LocalExecutor(1)  # the executor is back: no restart needed
+        job = wait_job(client.get, answer["job_id"], ADMIN)
+        assert (job["status"], job["attempts"]) == ("done", 1), job
+
+
+def test_a_pool_crash_is_not_charged_to_the_jobs_beside_the_crasher(tmp_path, database_url, caplog):
+    # Two ingest jobs in a one-process pool; its worker dies: either might have killed it, so neither
+    # loses an attempt, and each runs again alone.
+    settings = make_settings(tmp_path / "data", database_url, dask=None, job_poll_s=0.2)
+    caplog.set_level(logging.INFO, logger="service.jobs")
+    with TestClient(create_app(settings)) as client:
+        client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
+        runner = client.app.state.runtime.runner
+        warm = client.post(f"{API}/crossings/{CROSSING_ID}/recordings", headers=ADMIN,
+                           content=write_recording(tmp_path / "warm.mcap", seed=14).read_bytes()).json()
+        assert wait_job(client.get, warm["job_id"], ADMIN)["status"] == "done"
+        workers = list(runner._executor._pool._processes)
+        for pid in workers:
+            os.kill(pid, signal.SIGSTOP)  # both next jobs wait in this pool
+        answers = [client.post(f"{API}/crossings/{CROSSING_ID}/recordings", headers=ADMIN,
+                               content=write_recording(tmp_path / f"{i}.mcap", seed=15 + i).read_bytes()).json()
+                   for i in range(2)]
+        for pid in workers:
+            os.kill(pid, signal.SIGKILL)
+        jobs = [wait_job(client.get, a["job_id"], ADMIN) for a in answers]
+        assert [(j["status"], j["attempts"]) for j in jobs] == [("done", 1), ("done", 1)], jobs
+        alone = {r.job_id for r in caplog.records if r.getMessage() == "job submitted" and getattr(r, "alone", False)}
+        assert alone == {a["job_id"] for a in answers}
+
+
+def _elected(log_path) -> bool:
+    return log_path.exists() and "job runner elected" in log_path.read_text(errors="replace")
+
+
+def _wait_for(predicate, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.1)
+
+
+def test_two_processes_elect_one_runner(tmp_path, database_url):
+    # Two API processes on one database (PostgreSQL when SHM_TEST_DATABASE_URL is set: advisory lock;
+    # SQLite otherwise: the lock file beside it). One runs the jobs; the other's uploads are run by it;
+    # when the runner is killed the other takes over and resumes the job it left running.
+    env = {"SHM_DATA_DIR": str(tmp_path / "data"), "SHM_DATABASE_URL": database_url, "SHM_ADMIN_KEY": ADMIN_KEY,
+           "SHM_JOB_WORKERS": "1", "SHM_JOB_POLL_S": "0.3", "SHM_LOG_LEVEL": "INFO"}
+    first_log, second_log = tmp_path / "first.log", tmp_path / "second.log"
+    first = Server(env, log_path=first_log).start()
+    second = None
+    try:
+        second = Server(env, log_path=second_log).start()
+        assert _elected(first_log) and not _elected(second_log)
+        with httpx.Client(base_url=second.url, headers=ADMIN, timeout=60) as client:
+            client.post(f"{API}/crossings", json=crossing_body()).raise_for_status()
+
+            def upload(seed: int) -> dict:
+                answer = client.post(f"{API}/crossings/{CROSSING_ID}/recordings",
+                                     content=write_recording(tmp_path / f"{seed}.mcap", seed=seed).read_bytes())
+                assert answer.status_code == 202, answer.text
+                return answer.json()
+
+            done = upload(21)  # created by the second process, run by the runner
+            assert (job := wait_job(client.get, done["job_id"], {}))["status"] == "done" and job["attempts"] == 1
+            for pid in first.children():
+                os.kill(pid, signal.SIGSTOP)  # the runner's worker (and validators) hold still
+            interrupted = upload(22)
+            _wait_for(lambda: client.get(f"{API}/jobs/{interrupted['job_id']}").json()["status"] == "running")
+            for pid in first.kill():
+                os.kill(pid, signal.SIGKILL)
+            _wait_for(lambda: _elected(second_log))
+            job = wait_job(client.get, interrupted["job_id"], {})
+            assert (job["status"], job["attempts"]) == ("done", 2), job
+            after = upload(23)
+            assert wait_job(client.get, after["job_id"], {})["status"] == "done"
+            jobs = client.get(f"{API}/jobs", params={"kind": "ingest"}).json()
+            items = jobs["items"] if isinstance(jobs, dict) else jobs
+            assert sorted(j["attempts"] for j in items) == [1, 1, 2]
+    finally:
+        first.stop()
+        if second is not None:
+            second.stop()
