@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import hashlib
 import hmac
+import os
+import re
 import secrets
+from pathlib import Path
 
 ROLES: tuple[str, ...] = ("viewer", "engineer", "admin")
 ROLE_RANK: dict[str, int] = {role: rank for rank, role in enumerate(ROLES)}
@@ -36,3 +39,24 @@ def role_allows(role: str, required: str) -> bool:
 
 def same_hash(a: str, b: str) -> bool:
     return hmac.compare_digest(a, b)
+
+
+# An absolute POSIX path of two components or more, up to a space, quote, colon or comma.
+_ABSOLUTE_PATH = re.compile(r"(?<![\w.~/-])/(?:[^\s/:'\",;()]+/)+([^\s/:'\",;()]*)")
+
+
+def public_message(text: str, *roots: str | os.PathLike[str]) -> str:
+    """``text`` with no server path: paths under ``roots`` (the data folder) become relative to them, and any
+    other absolute path whose top folder exists on this machine becomes its file name.
+
+    URL paths in messages (``/api/v1/crossings/...``) are kept: their top folder is not one of the server's.
+    """
+    for root in roots:
+        for prefix in {str(root), os.path.realpath(root), str(Path(root).resolve())}:
+            text = text.replace(prefix.rstrip("/") + "/", "")
+
+    def name_only(match: re.Match) -> str:
+        top = match.group(0).split("/")[1]
+        return (match.group(1) or "(a server folder)") if os.path.isdir("/" + top) else match.group(0)
+
+    return _ABSOLUTE_PATH.sub(name_only, text)

@@ -49,6 +49,9 @@ class Settings(BaseSettings):
     metrics_public: bool = Field(
         default=False, description="serve /metrics without a key (default: any valid key; for a scraper on a private network)"
     )
+    page_cookie_max_age_s: int = Field(
+        default=8 * 3600, gt=0, description="lifetime of the report pages' key cookie (shorter when the key expires sooner)"
+    )
     run_schedules: bool = Field(default=True, description="run the APScheduler schedules in this process")
     maintenance_every_s: float = Field(
         default=600.0, gt=0, description="seconds between clean-ups of stale partial uploads and orphan stored files")

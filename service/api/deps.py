@@ -6,11 +6,11 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Annotated
 
-from fastapi import BackgroundTasks, Depends, HTTPException, Path, Request, status
+from fastapi import Depends, HTTPException, Path, Request, status
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from sqlalchemy.orm import Session
 
-from service.core.keys import authenticate, needs_touch, touch
+from service.core.keys import authenticate, needs_touch, touch_later
 from service.runtime import Runtime
 from service.schemas import CROSSING_ID_PATTERN, OBJECT_ID_PATTERN
 from service.security import role_allows
@@ -49,8 +49,7 @@ class Caller:
 
 
 def current_caller(
-    runtime: RuntimeDep, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
-    background: BackgroundTasks,
+    runtime: RuntimeDep, credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
 ) -> Caller:
     if credentials is None or credentials.scheme.lower() != "bearer" or not credentials.credentials:
         raise HTTPException(status.HTTP_401_UNAUTHORIZED, "an API key is required (Authorization: Bearer <key>)",
@@ -63,8 +62,8 @@ def current_caller(
     if caller is None:
         raise HTTPException(status.HTTP_401_UNAUTHORIZED, "the API key is not valid (unknown, revoked or expired)",
                             headers={"WWW-Authenticate": "Bearer"})
-    if stale:  # after the answer is sent, so a reader never waits for the write lock
-        background.add_task(touch, db=runtime.db, key_id=caller.key_id)
+    if stale:  # on a thread of its own, so a reader never waits for the write lock
+        touch_later(db=runtime.db, key_id=caller.key_id)
     return caller
 
 

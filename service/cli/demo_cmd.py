@@ -38,7 +38,7 @@ def _format_summary(summary: dict) -> str:
 def _assess_all(runtime, summaries: list[dict], display: Display) -> dict:
     """Condition stage of every crossing (stored as done assessment jobs, so the pages answer at once)."""
     from service.exceptions import ServiceError
-    from service.report.routes import crossing_report
+    from service.report.reports import assessed_report
 
     out = {}
     task = display.add("assessing", total=len(summaries))
@@ -46,7 +46,7 @@ def _assess_all(runtime, summaries: list[dict], display: Display) -> dict:
         cid = summary["crossing_id"]
         display.update(task, description=f"assessing {cid}")
         try:
-            doc = crossing_report(runtime, cid)
+            doc = assessed_report(runtime, cid)
         except (ServiceError, ValueError) as exc:
             out[cid] = {"error": str(exc)}
             continue

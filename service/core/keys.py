@@ -3,13 +3,16 @@
 A key is active while it is not revoked and not past its ``expires_at``;
 :func:`authenticate` reads the row on every request (no cache), so a revoked
 or expired key is refused at its next request. ``last_used_at`` is kept to
-:data:`LAST_USED_RESOLUTION`: writing it on every request would make every
-read take SQLite's write lock.
+:data:`LAST_USED_RESOLUTION` and written on a thread of its own
+(:func:`touch_later`): writing it on every request, in the request, would make
+every read take SQLite's write lock.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime, timedelta, timezone
 
 from sqlalchemy import or_, select, update
@@ -77,8 +80,27 @@ def touch(*, db: Database, key_id: int) -> None:
                 ApiKey.id == key_id,
                 or_(ApiKey.last_used_at.is_(None), ApiKey.last_used_at <= now - LAST_USED_RESOLUTION),
             ).values(last_used_at=now))
-    except Exception:  # bookkeeping only: a busy database must not turn an answered request into an error
+    except Exception:  # bookkeeping only: a busy or closed database must not become an error of a request
         log.warning("last_used_at not updated", extra={"key_id": key_id}, exc_info=True)
+    finally:
+        with _pending_lock:
+            _pending.discard(key_id)
+
+
+# One thread of its own: the request that used the key may hold SQLite's write lock until it ends,
+# so the write cannot be part of that request (a background task would wait for its own request's lock).
+_toucher = ThreadPoolExecutor(max_workers=1, thread_name_prefix="shm-key-last-used")
+_pending: set[int] = set()
+_pending_lock = threading.Lock()
+
+
+def touch_later(*, db: Database, key_id: int) -> None:
+    """:func:`touch` on the key's own thread, once at a time per key; returns at once."""
+    with _pending_lock:
+        if key_id in _pending:
+            return
+        _pending.add(key_id)
+    _toucher.submit(touch, db=db, key_id=key_id)
 
 
 def list_keys(*, session: Session, limit: int = 100, after_id: int | None = None) -> list[ApiKey]:

@@ -39,10 +39,14 @@ a { color: #1f5fbf; }
 """
 
 
-def _page(title: str, body: str) -> str:
+NAV = '<p class="meta"><a href="/crossings">all crossings</a> &middot; <a href="/logout">log out</a></p>'
+
+
+def _page(title: str, body: str, *, refresh_s: int | None = None) -> str:
     return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
             f'<meta name="viewport" content="width=device-width, initial-scale=1"><link rel="icon" href="data:,">'
-            f"<title>{escape(title)}</title><style>{CSS}</style></head><body>{body}</body></html>\n")
+            + (f'<meta http-equiv="refresh" content="{int(refresh_s)}">' if refresh_s else "")
+            + f"<title>{escape(title)}</title><style>{CSS}</style></head><body>{body}</body></html>\n")
 
 
 def _num(value, digits: int = 3, unit: str = "") -> str:
@@ -104,7 +108,7 @@ def report_page(doc: dict) -> str:
     cid = doc.get("crossing_id") or "crossing"
     period = doc.get("period") or {}
     versions = doc.get("versions") or {}
-    out = ['<p class="meta"><a href="/crossings">all crossings</a></p>',
+    out = [NAV,
            f"<h1>Crossing {escape(cid)}</h1>",
            f'<p>{stage_badge(doc.get("stage"))} &nbsp; trend: <strong>{escape(str(doc.get("trend")))}</strong></p>',
            f'<p class="meta">period {escape(str(period.get("from", "?")))} to {escape(str(period.get("to", "?")))}; '
@@ -255,13 +259,80 @@ def _absent_reason(name: str, doc: dict) -> str:
 def crossing_list_page(crossings: list[dict]) -> str:
     """``[{"id", "stage", "trend", "assessed_at", "crossing_angle", "rail_profile"}, ...]`` as a table of links."""
     if not crossings:
-        body = "<h1>Crossings</h1><p>No crossings registered.</p>"
+        body = NAV + "<h1>Crossings</h1><p>No crossings registered.</p>"
         return _page("Crossings", body)
     rows = "".join(
         f'<tr><td><a href="/crossings/{escape(c["id"])}">{escape(c["id"])}</a></td>'
         f'<td>{escape(str(c.get("crossing_angle") or ""))} {escape(str(c.get("rail_profile") or ""))}</td>'
         f'<td>{stage_badge(c.get("stage"))}</td><td>{escape(str(c.get("trend") or ""))}</td>'
         f'<td>{escape(str(c.get("assessed_at") or "not assessed"))}</td></tr>' for c in crossings)
-    body = ("<h1>Crossings</h1><table><thead><tr><th>crossing</th><th>type</th><th>stage</th><th>trend</th>"
+    body = (NAV + "<h1>Crossings</h1><table><thead><tr><th>crossing</th><th>type</th><th>stage</th><th>trend</th>"
             f"<th>assessed</th></tr></thead><tbody>{rows}</tbody></table>")
     return _page("Crossings", body)
+
+
+PENDING_HEADLINE = {
+    "computing": "The report is being computed.",
+    "insufficient_data": "Not enough wheels for an assessment yet.",
+    "failed": "The assessment of the current recordings failed.",
+    "no_recordings": "No ingested recording yet.",
+}
+
+
+def pending_page(state: dict, detail: str) -> str:
+    """The page of a crossing without a current report: why, and what exists (recordings, wheels, indicators).
+
+    ``state`` is :func:`service.report.reports.report_state`'s answer; ``detail`` says why in one sentence.
+    """
+    cid = state.get("crossing_id") or "crossing"
+    out = [NAV, f"<h1>Crossing {escape(cid)}</h1>",
+           f'<p class="keep" id="report-status"><strong>{escape(PENDING_HEADLINE.get(state["status"], ""))}</strong> '
+           f"{escape(detail[:1].upper() + detail[1:])}.</p>"]
+    if state["status"] == "computing":
+        out.append('<p class="meta">This page reloads itself every 10 s until the report is there.</p>')
+    previous = state.get("previous")
+    if previous:
+        out.append(f'<p>The last report (assessment job {escape(str(previous.get("job_id")))}, '
+                   f'{escape(str(previous.get("assessed_at")))}, on fewer recordings): {stage_badge(previous.get("stage"))}'
+                   f' &nbsp; trend: {escape(str(previous.get("trend")))}</p>')
+    recordings = state.get("recordings") or {}
+    by_status = recordings.get("by_status") or {}
+    status_text = ", ".join(f"{n} {escape(str(s))}" for s, n in sorted(by_status.items())) or "none"
+    scope = " after the reference period" if state.get("after_reference_period") else ""
+    out.append("<h2>What exists</h2>"
+               f"<p>Recordings: {status_text}; {int(recordings.get('assessed', 0))} ingested{scope} "
+               "would be assessed.</p>")
+    wheels = state.get("wheels") or {}
+    per_direction = wheels.get("regular_by_direction") or {}
+    rows = "".join(f'<tr><td>{escape(str(d))}</td><td class="num">{int(n)}</td></tr>' for d, n in sorted(per_direction.items()))
+    out.append(f"<p>Wheels: {int(wheels.get('n_wheels_all') or 0)} in those recordings; the assessment needs "
+               f"{int(state.get('needed_wheels') or 0)} regular unclipped wheels in one direction, "
+               f"{int(state.get('regular_wheels') or 0)} so far.</p>")
+    if rows:
+        out.append("<table><thead><tr><th>direction</th><th>regular unclipped wheels</th></tr></thead>"
+                   f"<tbody>{rows}</tbody></table>")
+    indicators = (state.get("indicators") or {}).get("indicators")
+    if indicators:
+        table = [("wheels used (regular, unclipped)", _num(indicators.get("n_wheels"), 0)),
+                 ("wheels, all", _num(indicators.get("n_wheels_all"), 0)),
+                 ("impact acceleration mean (g)", _num(indicators.get("impact_g_mean"), 1)),
+                 ("impact acceleration std (g)", _num(indicators.get("impact_g_std"), 1)),
+                 ("fatigue area (m)", _num(indicators.get("fatigue_area_m"))),
+                 ("fatigue area size (m)", _num(indicators.get("fatigue_area_size_m"))),
+                 ("irregular-contact ratio", _num(indicators.get("irregular_contact_ratio"), 2))]
+        body = "".join(f'<tr><th>{escape(k)}</th><td class="num">{v}</td></tr>' for k, v in table)
+        out.append(f'<h2>Indicators of every stored wheel</h2><table class="keep" id="indicators"><tbody>{body}</tbody></table>')
+        days = (state.get("indicators") or {}).get("per_day") or []
+        if days:
+            rows = "".join(f'<tr><td>{escape(str(d.get("day")))}</td><td class="num">{_num(d.get("n_wheels"), 0)}</td>'
+                           f'<td class="num">{_num(d.get("impact_g_mean"), 1)}</td></tr>' for d in days)
+            out.append("<table><thead><tr><th>day</th><th>wheels used</th><th>impact mean (g)</th></tr></thead>"
+                       f"<tbody>{rows}</tbody></table>")
+    refresh = 10 if state["status"] == "computing" else None
+    return _page(f"Crossing {cid}: condition report", "".join(out), refresh_s=refresh)
+
+
+def logged_out_page() -> str:
+    return _page("Logged out", '<h1>Logged out</h1><p>The key is no longer kept by this browser. '
+                 'Open a page with <code>?key=&lt;your key&gt;</code> to see the reports again, '
+                 'for instance <a href="/crossings">/crossings?key=...</a>.</p>')

@@ -1,54 +1,39 @@
-"""Report routes: ``GET /api/v1/crossings/{id}/report`` and the pages ``/crossings``, ``/crossings/{id}``.
+"""Report routes: ``GET /api/v1/crossings/{id}/report``, the pages ``/crossings``, ``/crossings/{id}``, ``/logout``.
 
-Mount with ``create_app(routers=ROUTERS)``. The report is the newest done
-``assessment`` job of the crossing when it covers the crossing's current
-recordings and profiles; otherwise it is computed now (the same function
-the job runs), stored as a done job, and returned. It carries the newest
-done ``diagnosis`` job of the crossing under ``diagnosis`` (its report with
-``status: "done"``, ``job_id``, ``diagnosed_at``), or ``status: "not_run"``
-with how to run one; the page never runs a diagnosis itself.
+Mounted by ``create_app`` from :data:`ROUTERS`. The report is the newest done ``assessment`` job of the
+crossing for its current recordings and profiles (:mod:`service.report.reports`); a miss enqueues one
+assessment job (shared by concurrent misses) and answers 202, the page saying the report is being
+computed; the web process never assesses. With too few wheels for an assessment, or after a failed one,
+the page shows what exists (recordings, wheels, indicators) with 200. The report carries the newest done
+``diagnosis`` job of the crossing under ``diagnosis`` (``status: "done"``, ``job_id``, ``diagnosed_at``),
+or ``status: "not_run"`` with how to run one; the page never runs a diagnosis itself.
 
-The pages take the API key as the API does (``Authorization: Bearer``) or,
-for a browser, from the ``shm_key`` cookie, which ``?key=...`` on any page
-sets (HttpOnly, SameSite=Strict) before redirecting to the page without it.
+Every route is a plain ``def``: FastAPI runs it in its thread pool, so database work (which on SQLite
+may wait for the write lock) never blocks the event loop.
+
+The pages take the API key as the API does (``Authorization: Bearer``) or, for a browser, from the
+``shm_key`` cookie. ``?key=...`` on any page checks the key first (401 and no cookie when it is not
+valid), then sets the cookie (HttpOnly, SameSite=Strict, ``Secure`` when the request came over HTTPS or
+through a proxy that says so in ``X-Forwarded-Proto``/``Forwarded``, for ``SHM_PAGE_COOKIE_MAX_AGE_S`` or
+until the key expires, whichever is sooner) and redirects to the page without it. ``/logout`` clears it.
 """
 
 from __future__ import annotations
 
-from datetime import datetime, timezone
-from typing import Annotated, Any
+from datetime import datetime
+from typing import Any, NamedTuple
 
-from fastapi import APIRouter, Cookie, HTTPException, Request, status
-from fastapi.concurrency import run_in_threadpool
-from fastapi.responses import HTMLResponse, RedirectResponse
+from fastapi import APIRouter, HTTPException, Request, Response, status
+from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse
 
 from service.api.deps import CrossingId, RuntimeDep, ViewerDep
-from service.exceptions import NotFound
+from service.db.models import utcnow
+from service.report.reports import iso, report_state
 
 api_router = APIRouter(tags=["report"])
 pages_router = APIRouter(include_in_schema=False)
 KEY_COOKIE = "shm_key"
-
-
-def _latest_report(session, crossing_id: str, payload: dict) -> dict | None:
-    from service.core.jobs import latest_done_jobs
-
-    for job in latest_done_jobs(session=session, crossing_id=crossing_id, kind="assessment", limit=5):
-        same = (sorted(job.payload.get("recordings") or []) == sorted(payload["recordings"])
-                and job.payload.get("profiles_id") == payload.get("profiles_id")
-                and sorted(job.payload.get("reference") or []) == sorted(payload.get("reference") or [])
-                and job.payload.get("reference_period") == payload.get("reference_period"))
-        if same and job.result:
-            return dict(job.result, job_id=job.id, assessed_at=_iso(job.finished_at))
-    return None
-
-
-def _iso(moment: datetime | None) -> str | None:
-    if moment is None:
-        return None
-    if moment.tzinfo is None:
-        moment = moment.replace(tzinfo=timezone.utc)
-    return moment.isoformat().replace("+00:00", "Z")
+RETRY_AFTER_S = 10  # an assessment takes tens of seconds to minutes
 
 
 def how_to_diagnose(crossing_id: str) -> list[str]:
@@ -62,109 +47,160 @@ def latest_diagnosis(session, crossing_id: str) -> dict[str, Any]:
 
     for job in latest_done_jobs(session=session, crossing_id=crossing_id, kind="diagnosis", limit=1):
         if job.result:
-            return dict(job.result, status="done", job_id=job.id, diagnosed_at=_iso(job.finished_at))
+            return dict(job.result, status="done", job_id=job.id, diagnosed_at=iso(job.finished_at))
     return {"status": "not_run", "how_to_run": how_to_diagnose(crossing_id)}
 
 
-def _with_diagnosis(runtime, crossing_id: str, doc: dict) -> dict:
-    with runtime.db.session() as session:
-        return dict(doc, diagnosis=latest_diagnosis(session, crossing_id))
-
-
 def crossing_report(runtime, crossing_id: str) -> dict[str, Any]:
-    """The report with the crossing's latest diagnosis (``diagnosis``); see :func:`assessment_report`."""
-    return _with_diagnosis(runtime, crossing_id, assessment_report(runtime, crossing_id))
+    """The report state (:func:`service.report.reports.report_state`); a done report carries ``diagnosis``."""
+    state = report_state(runtime, crossing_id)
+    if state["status"] != "done":
+        return state
+    with runtime.db.read_session() as session:
+        return dict(state["report"], status="done", diagnosis=latest_diagnosis(session, crossing_id))
 
 
-def assessment_report(runtime, crossing_id: str) -> dict[str, Any]:
-    """The report document of a crossing (stored or computed now). NotFound without crossing or recordings."""
-    from service.jobs.assessment import run_assessment
-    from service.core.crossings import get_crossing
-    from service.core.jobs import create_job
-    from service.core.schedules import assessment_payload
-
-    with runtime.db.session() as session:
-        crossing = get_crossing(session=session, crossing_id=crossing_id)
-        payload = assessment_payload(session=session, storage=runtime.storage, crossing=crossing)
-        stored = _latest_report(session, crossing_id, payload)
-    if stored is not None:
-        return stored
-    if not payload["recordings"]:
-        after = " after its reference period" if payload.get("reference_period") else ""
-        raise NotFound(f"crossing {crossing_id!r} has no ingested recording{after} to assess yet")
-    started = datetime.now(timezone.utc)
-    result = run_assessment(payload)
-    with runtime.db.session() as session:
-        job = create_job(session=session, kind="assessment", payload=payload, crossing_id=crossing_id)
-        job.status, job.result, job.attempts = "done", result, 1
-        job.started_at, job.finished_at = started, datetime.now(timezone.utc)
-        job_id, finished = job.id, job.finished_at
-        session.commit()
-    return dict(result, job_id=job_id, assessed_at=_iso(finished))
+def _pending_detail(state: dict) -> str:
+    if state["status"] == "computing":
+        return f"the report is being computed (assessment job {state['job_id']}); ask again in a few seconds"
+    if state["status"] == "insufficient_data":
+        return (f"the assessment needs {state['needed_wheels']} regular wheels in one direction, "
+                f"{state['regular_wheels']} so far")
+    if state["status"] == "failed":
+        return f"the assessment of the current recordings failed: {state['error']}"
+    return "the crossing has no ingested recording to assess yet"
 
 
-@api_router.get("/crossings/{crossing_id}/report")
-async def get_report(crossing_id: CrossingId, runtime: RuntimeDep, _caller: ViewerDep) -> dict[str, Any]:
-    """Condition stage, trend, damage sources with evidence, measured and simulated indicators, latest diagnosis."""
-    return await run_in_threadpool(crossing_report, runtime, crossing_id)
+@api_router.get("/crossings/{crossing_id}/report",
+                responses={202: {"description": "being computed: an assessment job is queued or running (job_id)"},
+                           404: {"description": "no such crossing, or no ingested recording yet"}})
+def get_report(crossing_id: CrossingId, runtime: RuntimeDep, _caller: ViewerDep) -> Any:
+    """Condition stage, trend, damage sources with evidence, measured and simulated indicators, latest diagnosis.
+
+    ``status`` says where the report stands: ``done`` (the report), ``computing`` (202, ``job_id``;
+    ``Retry-After``), ``insufficient_data`` or ``failed`` (200, what exists: recordings, wheels,
+    ``needed_wheels``, ``regular_wheels``, indicators, and ``detail``).
+    """
+    from service.exceptions import NotFound
+
+    state = crossing_report(runtime, crossing_id)
+    if state["status"] == "done":
+        return state
+    if state["status"] == "no_recordings":
+        raise NotFound(f"crossing {crossing_id!r} has no ingested recording to assess yet")
+    body = dict(state, detail=_pending_detail(state))
+    if state["status"] == "computing":
+        return JSONResponse(body, status_code=status.HTTP_202_ACCEPTED, headers={"Retry-After": str(RETRY_AFTER_S)})
+    return body
 
 
-def _page_caller(request: Request, runtime: RuntimeDep,
-                 shm_key: Annotated[str | None, Cookie()] = None) -> str:
-    """The viewer's role from the Bearer header or the cookie; 401 otherwise."""
+def _presented_key(request: Request) -> str | None:
+    header = request.headers.get("authorization", "")
+    if header.lower().startswith("bearer "):
+        return header[7:].strip() or None
+    return request.cookies.get(KEY_COOKIE) or None
+
+
+class PageKey(NamedTuple):
+    role: str
+    expires_at: datetime | None
+
+
+def _viewer_key(runtime, key: str | None) -> PageKey | None:
+    """The key's role and expiry when it is active and may read, else None."""
     from service.core.keys import authenticate
     from service.security import role_allows
 
-    header = request.headers.get("authorization", "")
-    key = header[7:].strip() if header.lower().startswith("bearer ") else shm_key
-    if key:
-        with runtime.db.session() as session:
-            row = authenticate(session=session, key=key)
-            role = None if row is None else row.role
-        if role is not None and role_allows(role, "viewer"):
-            return role
-    raise HTTPException(status.HTTP_401_UNAUTHORIZED, "an API key is required: open the page with ?key=<your key>",
-                        headers={"WWW-Authenticate": "Bearer"})
-
-
-def _key_redirect(request: Request) -> RedirectResponse | None:
-    key = request.query_params.get("key")
     if not key:
         return None
-    response = RedirectResponse(request.url.remove_query_params("key").path, status_code=303)
-    response.set_cookie(KEY_COOKIE, key, httponly=True, samesite="strict")
+    with runtime.db.read_session() as session:
+        row = authenticate(session=session, key=key)
+        found = None if row is None else PageKey(role=row.role, expires_at=row.expires_at)
+    return found if found is not None and role_allows(found.role, "viewer") else None
+
+
+def _page_caller(request: Request, runtime) -> None:
+    """401 unless the Bearer header or the cookie carries a valid key."""
+    if _viewer_key(runtime, _presented_key(request)) is None:
+        raise HTTPException(status.HTTP_401_UNAUTHORIZED,
+                            "a valid API key is required: open the page with ?key=<your key>",
+                            headers={"WWW-Authenticate": "Bearer"})
+
+
+def over_https(request: Request) -> bool:
+    """Whether the browser reached us over HTTPS, directly or through a proxy that says so.
+
+    Trusting the header costs nothing here: a client that lies only makes its own cookie HTTPS-only.
+    """
+    if request.url.scheme == "https":
+        return True
+    forwarded_proto = request.headers.get("x-forwarded-proto", "").split(",")[0].strip().lower()
+    forwarded = request.headers.get("forwarded", "").split(",")[0].lower().replace(" ", "")
+    return forwarded_proto == "https" or "proto=https" in forwarded.split(";")
+
+
+def _key_redirect(request: Request, runtime) -> RedirectResponse | None:
+    key = request.query_params.get("key")
+    if key is None:
+        return None
+    row = _viewer_key(runtime, key)
+    if row is None:
+        raise HTTPException(status.HTTP_401_UNAUTHORIZED,
+                            "the key given in ?key= is not valid (unknown, revoked or expired); no cookie was set",
+                            headers={"WWW-Authenticate": "Bearer"})
+    url = request.url.remove_query_params("key")
+    response = RedirectResponse(url.path + (f"?{url.query}" if url.query else ""), status_code=303)
+    max_age = runtime.settings.page_cookie_max_age_s
+    if row.expires_at is not None:
+        max_age = min(max_age, max(0, int((row.expires_at - utcnow()).total_seconds())))
+    response.set_cookie(KEY_COOKIE, key, max_age=max_age, path="/", httponly=True, samesite="strict",
+                        secure=over_https(request))
     return response
 
 
 @pages_router.get("/crossings", response_class=HTMLResponse)
-async def crossing_list(request: Request, runtime: RuntimeDep):
-    if (redirect := _key_redirect(request)) is not None:
+def crossing_list(request: Request, runtime: RuntimeDep):
+    if (redirect := _key_redirect(request, runtime)) is not None:
         return redirect
-    _page_caller(request, runtime, request.cookies.get(KEY_COOKIE))
+    _page_caller(request, runtime)
     from service.core.crossings import list_crossings
     from service.core.jobs import latest_done_jobs
     from service.report.html import crossing_list_page
 
     rows = []
-    with runtime.db.session() as session:
+    with runtime.db.read_session() as session:
         for c in list_crossings(session=session):
             jobs = latest_done_jobs(session=session, crossing_id=c.id, kind="assessment", limit=1)
             result = (jobs[0].result or {}) if jobs else {}
             rows.append({"id": c.id, "crossing_angle": c.crossing_angle, "rail_profile": c.rail_profile,
                          "stage": result.get("stage"), "trend": result.get("trend"),
-                         "assessed_at": _iso(jobs[0].finished_at) if jobs else None})
+                         "assessed_at": iso(jobs[0].finished_at) if jobs else None})
     return HTMLResponse(crossing_list_page(rows))
 
 
 @pages_router.get("/crossings/{crossing_id}", response_class=HTMLResponse)
-async def crossing_page(crossing_id: CrossingId, request: Request, runtime: RuntimeDep):
-    if (redirect := _key_redirect(request)) is not None:
+def crossing_page(crossing_id: CrossingId, request: Request, runtime: RuntimeDep):
+    if (redirect := _key_redirect(request, runtime)) is not None:
         return redirect
-    _page_caller(request, runtime, request.cookies.get(KEY_COOKIE))
-    from service.report.html import report_page
+    _page_caller(request, runtime)
+    from service.report.html import pending_page, report_page
 
-    doc = await run_in_threadpool(crossing_report, runtime, crossing_id)
-    return HTMLResponse(await run_in_threadpool(report_page, doc))
+    state = crossing_report(runtime, crossing_id)
+    if state["status"] == "done":
+        return HTMLResponse(report_page(state))
+    headers = {"Retry-After": str(RETRY_AFTER_S)} if state["status"] == "computing" else None
+    return HTMLResponse(pending_page(state, _pending_detail(state)), headers=headers)
+
+
+@pages_router.api_route("/logout", methods=["GET", "POST"], response_class=HTMLResponse)
+def logout(request: Request) -> Response:
+    """Clear the page cookie (with the attributes it was set with, or browsers keep it)."""
+    from service.report.html import logged_out_page
+
+    response = HTMLResponse(logged_out_page())
+    response.delete_cookie(KEY_COOKIE, path="/", httponly=True, samesite="strict", secure=over_https(request))
+    return response
 
 
 ROUTERS = ((api_router, "/api/v1"), (pages_router, ""))
+

@@ -124,9 +124,16 @@ def test_report_computed_from_uploaded_recordings_and_profiles(client):
             break
         time.sleep(0.5)
     assert states == {"done"}
+    queued = client.get("/api/v1/crossings/XO-0142-L/report", headers=_auth())
+    assert queued.status_code == 202, queued.text  # the assessment job runs on the executor, not in the web process
+    job = queued.json()["job_id"]
+    while client.get(f"/api/v1/jobs/{job}", headers=_auth()).json()["status"] not in ("done", "failed"):
+        assert time.monotonic() < deadline + 600
+        time.sleep(0.5)
     first = client.get("/api/v1/crossings/XO-0142-L/report", headers=_auth())
     assert first.status_code == 200, first.text
     report = first.json()
+    assert report["job_id"] == job
     assert report["stage"] in ("degraded", "highly_degraded")
     assert report["damage_sources"][0]["id"] == "rail_geometry_wear"
     assert report["counts"]["n_recordings"] == 2 and report["versions"]["profiles"]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import time
 from datetime import datetime, timedelta, timezone
 
 import pytest
@@ -113,7 +114,13 @@ def test_keys_are_listed_revoked_and_expire_at_once(tmp_path, database_url, monk
         assert client.post(f"{API}/keys", json={"role": "viewer", "expires_at": past}, headers=ADMIN).status_code == 422
 
         assert client.get(f"{API}/crossings", headers=auth(viewer["key"])).status_code == 200
-        listing = client.get(f"{API}/keys", headers=ADMIN)
+        deadline = time.monotonic() + 10
+        while True:  # last_used_at is written on a thread of its own, just after the request
+            listing = client.get(f"{API}/keys", headers=ADMIN)
+            used = {row["id"]: row["last_used_at"] for row in listing.json()["items"]}[viewer["id"]]
+            if used is not None or time.monotonic() > deadline:
+                break
+            time.sleep(0.05)
         assert listing.status_code == 200
         assert viewer["key"] not in listing.text and engineer["key"] not in listing.text and ADMIN_KEY not in listing.text
         rows = {row["id"]: row for row in listing.json()["items"]}
