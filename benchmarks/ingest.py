@@ -162,7 +162,8 @@ def measure(kind: str, path: str) -> dict:
             return {"wheels": len(result.wheels), "passages": len(result.passages), "n_wheels_regular": ind["n_wheels"]}
 
     before = rss_mb()
-    profile = cProfile.Profile() if kind == "profile" else None
+    # CPU time, not the default wall clock: on a shared machine the waits would land on whatever runs
+    profile = cProfile.Profile(time.process_time) if kind == "profile" else None
     if profile is not None:
         profile.enable()
     start, cpu_start = time.perf_counter(), time.process_time()

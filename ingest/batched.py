@@ -345,7 +345,9 @@ class ChunkDecoder:
                 finite = math.isfinite(np.maximum.reduce(maxima, axis=None)) and math.isfinite(np.minimum.reduce(every, axis=None))
                 row_max = dict(zip(arrays, maxima))
             else:
-                finite = math.isfinite(np.add.reduce(every, axis=None))
+                # einsum's sum takes the unaligned strided view in SIMD steps, ~1.5 times
+                # as fast as add.reduce's pairwise sum on it; a NaN or inf shows in either
+                finite = math.isfinite(np.einsum("fbs->", every))
             suspect = [] if finite else list(arrays)
         else:
             for f, field_offset in zip(channel.fields, layout.field_offsets):
