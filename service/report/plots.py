@@ -13,6 +13,9 @@ import io
 import numpy as np
 from matplotlib.figure import Figure
 
+from service.diagnosis import spectra
+from service.tables import DAY_COLUMNS, day_rows
+
 MEASURED = "#222222"
 SPREAD = "#9a9a9a"
 DESIGNED = "#1f5fbf"
@@ -186,6 +189,56 @@ def contact_forces(doc: dict) -> str | None:
     return _svg(fig)
 
 
+def _aligned_common(doc: dict) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+    """The impact-aligned histories on their common time axis where every one of them is defined."""
+    a = doc.get("plot_data", {}).get("aligned") or {}
+    if not a.get("time_s") or a.get("measured_mean_g") is None:
+        return None
+    t = np.asarray(a["time_s"], dtype=float)
+    series = {"measured": np.asarray(a["measured_mean_g"], dtype=float)}
+    for name in ("designed", "worn"):
+        if a.get(f"{name}_g") is not None:
+            series[name] = np.asarray(a[f"{name}_g"], dtype=float)
+    if len(series) < 2 or t.size < 16:
+        return None
+    finite = np.logical_and.reduce([np.isfinite(v) for v in series.values()])
+    if finite.sum() < 16:
+        return None
+    return t[finite], {name: v[finite] for name, v in series.items()}
+
+
+def wavelet_spectra(doc: dict) -> dict[str, list[float]] | None:
+    """Global Morlet wavelet spectra (seed 002 section 3.1, as the diagnosis computes them) of the impact-aligned
+    mean measured history and of the simulated ones: ``{"frequency_hz", "measured", "designed", "worn"}`` in g^2."""
+    common = _aligned_common(doc)
+    if common is None:
+        return None
+    t, series = common
+    sample_rate_hz = 1.0 / float(np.median(np.diff(t)))
+    frequencies = spectra.DEFAULT_FREQUENCIES_HZ[spectra.DEFAULT_FREQUENCIES_HZ < sample_rate_hz / 2]
+    out = {"frequency_hz": frequencies.tolist()}
+    for name, values in series.items():
+        out[name] = spectra.global_wavelet_spectrum(values, sample_rate_hz, frequencies)[0].tolist()
+    return out
+
+
+def global_wavelet_spectrum(doc: dict) -> str | None:
+    """Global wavelet spectrum of the mean measured impact against the simulated ones (log-log)."""
+    gws = wavelet_spectra(doc)
+    if gws is None:
+        return None
+    fig, ax = _figure()
+    f = np.asarray(gws["frequency_hz"])
+    ax.loglog(f, gws["measured"], color=MEASURED, lw=1.8, label="measured mean history")
+    for name, colour in (("designed", DESIGNED), ("worn", WORN)):
+        if name in gws:
+            ax.loglog(f, gws[name], color=colour, lw=1.2, label=f"{name} simulation")
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("global wavelet power (g\u00b2)")
+    ax.legend(fontsize=8)
+    return _svg(fig)
+
+
 PLOTS = {
     "impact_histogram": ("Impact accelerations", impact_histogram),
     "impact_location": ("Impact locations and fatigue area", impact_location),
@@ -193,9 +246,57 @@ PLOTS = {
     "indicator_trends": ("Indicators per day", indicator_trends),
     "transition_regions": ("Transition regions", transition_regions),
     "contact_forces": ("Contact forces, designed against worn (cf. seed 000 Fig. 27)", contact_forces),
+    "global_wavelet_spectrum": ("Global wavelet spectrum of the impact-aligned acceleration, measured against "
+                                "simulated (cf. seed 002 Fig. 4)", global_wavelet_spectrum),
 }
 
 
 def render_all(doc: dict) -> dict[str, tuple[str, str | None]]:
     """name -> (title, SVG text or None)."""
     return {name: (title, fn(doc)) for name, (title, fn) in PLOTS.items()}
+
+
+# The data each plot draws, as a table (columns, rows): the page links it as CSV under the plot.
+# Series of different lengths are in long form (one ``source`` column).
+
+def _long(source_values: dict[str, list | None], column: str) -> list[dict]:
+    return [{"source": source, column: value} for source, values in source_values.items() for value in values or []]
+
+
+def plot_tables(doc: dict) -> dict[str, tuple[tuple[str, ...], list[dict]]]:
+    """name (as in PLOTS) -> (columns, rows), for the plots that have data."""
+    pd = doc.get("plot_data", {}) or {}
+    sim = doc.get("simulated") or {}
+    tables: dict[str, tuple[tuple[str, ...], list[dict]]] = {}
+    if pd.get("measured_impact_g"):
+        tables["impact_histogram"] = (("source", "impact_g"), _long(
+            {"measured": pd["measured_impact_g"], **{f"{k} simulation": v for k, v in
+                                                     (pd.get("simulated_impact_g") or {}).items()}}, "impact_g"))
+    if pd.get("measured_impact_x_m"):
+        tables["impact_location"] = (("source", "x_m"), _long(
+            {"measured": pd["measured_impact_x_m"], **{f"{k} simulation": v for k, v in
+                                                       (pd.get("simulated_impact_x_m") or {}).items()}}, "x_m"))
+    a = pd.get("aligned") or {}
+    if a.get("time_s"):
+        names = [n for n in ("measured_mean_g", "measured_std_g", "designed_g", "worn_g") if a.get(n) is not None]
+        tables["aligned_histories"] = (("time_s", *names), [
+            {"time_s": t, **{n: a[n][i] for n in names}} for i, t in enumerate(a["time_s"])])
+    if doc.get("per_day"):
+        tables["indicator_trends"] = (DAY_COLUMNS, day_rows(doc["per_day"]))
+    regions = [(f"{name} simulation", (sim.get(name) or {}).get("transition_region_m")) for name in ("designed", "worn")]
+    regions.append(("measured fatigue area", (doc.get("measured") or {}).get("fatigue_area_m")))
+    if any(r for _, r in regions):
+        tables["transition_regions"] = (("region", "x_min_m", "x_max_m"), [
+            {"region": label, "x_min_m": r[0], "x_max_m": r[1]} for label, r in regions if r])
+    cf = pd.get("contact_force") or {}
+    if cf.get("designed"):
+        parts = ("x_m", "total_kN", "wing_kN", "nose_kN")
+        tables["contact_forces"] = (("source", *parts), [
+            {"source": name, **{p: (c.get(p) or [None] * len(c["x_m"]))[i] for p in parts}}
+            for name, c in cf.items() if c for i in range(len(c["x_m"]))])
+    gws = wavelet_spectra(doc)
+    if gws is not None:
+        names = [n for n in ("measured", "designed", "worn") if n in gws]
+        tables["global_wavelet_spectrum"] = (("frequency_hz", *[f"{n}_g2" for n in names]), [
+            {"frequency_hz": f, **{f"{n}_g2": gws[n][i] for n in names}} for i, f in enumerate(gws["frequency_hz"])])
+    return tables
