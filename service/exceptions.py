@@ -3,7 +3,8 @@
     ServiceError
      ├── NotFound
      ├── Conflict
-     └── InvalidRequest   the request breaks a rule (HTTP 422, CLI exit 2)
+     ├── InvalidRequest   the request breaks a rule (HTTP 422, CLI exit 2)
+     └── Busy             a limit on queued work is reached (HTTP 429, Retry-After)
 """
 
 
@@ -21,3 +22,11 @@ class Conflict(ServiceError):
 
 class InvalidRequest(ServiceError, ValueError):
     """The request or an input file breaks a rule; the message names it."""
+
+
+class Busy(ServiceError):
+    """A limit on queued work is reached; the message names it. ``retry_after_s``: when to try again."""
+
+    def __init__(self, message: str, *, retry_after_s: int = 30):
+        self.retry_after_s = retry_after_s
+        super().__init__(message)

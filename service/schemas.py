@@ -311,13 +311,15 @@ class PassageOut(_Open):
 
 
 class RecordingWheels(_Open):
-    """``GET /recordings/{rid}/wheels``: the recording as the ``recordings[]`` entry of ``shm ingest --json``."""
+    """``GET /recordings/{rid}/wheels``: the recording as the ``recordings[]`` entry of ``shm ingest --json``,
+    ``limit`` passages at a time."""
 
     id: str
     status: RecordingStatus
     file: str = Field(description="the stored file's name (its sha256)")
     crossing_id: str
     passages: list[PassageOut]
+    next: str | None = Field(default=None, description="pass as ?cursor= for the next passages; null on the last page")
 
 
 class Indicators(_Open):
@@ -406,3 +408,24 @@ class Report(_Open):
     job_id: str = Field(description="the assessment job whose result this is")
     assessed_at: str | None
     diagnosis: dict[str, Any]
+
+
+class CrossingPage(BaseModel):
+    """``GET /crossings``: a page of crossings by id."""
+
+    items: list[CrossingOut]
+    next: str | None = Field(description="pass as ?cursor= for the next page; null on the last page")
+
+
+class RecordingPage(BaseModel):
+    """``GET /crossings/{id}/recordings``: a page of the crossing's recordings, oldest upload first."""
+
+    items: list[RecordingOut]
+    next: str | None = Field(description="pass as ?cursor= for the next page; null on the last page")
+
+
+class SchedulePage(BaseModel):
+    """``GET /schedules``: a page of schedules, oldest first."""
+
+    items: list[ScheduleOut]
+    next: str | None = Field(description="pass as ?cursor= for the next page; null on the last page")

@@ -42,6 +42,10 @@ class Settings(BaseSettings):
                                        "between other processes' tries to become the runner")
     job_backoff_s: float = Field(
         default=2.0, ge=0, description="wait before a job's first retry, doubled each attempt (at most 300 s)")
+    max_queued_jobs: int = Field(
+        default=1000, ge=1, description="uploads, simulations and diagnoses answer 429 while this many jobs are queued")
+    min_schedule_every_s: float = Field(
+        default=60.0, ge=1, description="a schedule fires at most this often (each run creates jobs)")
     job_max_attempts: int = Field(
         default=3, ge=1, description="a job interrupted or failed by a crash is retried up to this many attempts"
     )

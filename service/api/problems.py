@@ -26,7 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.routing import compile_path
 
-from service.exceptions import Conflict, InvalidRequest, NotFound
+from service.exceptions import Busy, Conflict, InvalidRequest, NotFound
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
 _TYPE_PREFIX = "urn:crossing-shm:problem:"
@@ -126,6 +126,11 @@ def add_problem_handlers(app: FastAPI) -> None:
     async def _conflict(request: Request, exc: Conflict):
         return problem_response(409, _without_server_paths(request, str(exc)), type_=problem_type("conflict"))
 
+    @app.exception_handler(Busy)
+    async def _busy(request: Request, exc: Busy):
+        return problem_response(429, _without_server_paths(request, str(exc)), type_=problem_type("busy"),
+                                headers={"Retry-After": str(exc.retry_after_s)})
+
     async def _rule_broken(request: Request, exc: Exception):
         rule = getattr(exc, "rule", None)
         file = getattr(exc, "file", None)
@@ -158,6 +163,7 @@ ERROR_TEXT = {
     413: "the request body is larger than the limit",
     415: "the body's Content-Type is not the one this operation takes",
     422: "the request breaks a rule: a parameter or the body does not validate, or a named rule of a format",
+    429: "a limit on queued work is reached (named in detail); try again after Retry-After seconds",
 }
 
 

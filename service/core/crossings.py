@@ -11,6 +11,7 @@ from sqlalchemy import func, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
+from service.core.pages import decode_cursor, page
 from service.db.models import Crossing, Profile, Recording
 from service.db.session import Database
 from service.exceptions import Conflict, InvalidRequest, NotFound
@@ -75,6 +76,16 @@ def crossing_out(*, session: Session, crossing: Crossing) -> CrossingOut:
 def list_crossings(*, session: Session) -> list[CrossingOut]:
     crossings = session.scalars(select(Crossing).order_by(Crossing.id)).all()
     return [crossing_out(session=session, crossing=c) for c in crossings]
+
+
+def crossings_page(*, session: Session, limit: int, cursor: str | None = None) -> dict[str, Any]:
+    """``{"items": [CrossingOut], "next"}``, by id."""
+    query = select(Crossing).order_by(Crossing.id).limit(limit + 1)
+    if cursor:
+        (after,) = decode_cursor(cursor, str)
+        query = query.where(Crossing.id > after)
+    rows, after = page(list(session.scalars(query)), limit, lambda c: (c.id,))
+    return {"items": [crossing_out(session=session, crossing=c) for c in rows], "next": after}
 
 
 def validate_profiles_document(document: Any, *, source: str, crossing_id: str) -> None:

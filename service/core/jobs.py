@@ -5,11 +5,11 @@ from __future__ import annotations
 import uuid
 from typing import Any
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from service.db.models import Crossing, Job, Recording
-from service.exceptions import InvalidRequest, NotFound
+from service.exceptions import Busy, InvalidRequest, NotFound
 from service.jobs.registry import JOB_KINDS
 from service.storage import Storage
 
@@ -23,6 +23,15 @@ def create_job(*, session: Session, kind: str, payload: dict[str, Any], crossing
     session.add(job)
     session.flush()
     return job
+
+
+def check_queue(*, session: Session, max_queued: int | None) -> None:
+    """Refuse new work while ``max_queued`` jobs already wait (SHM_MAX_QUEUED_JOBS): Busy (429)."""
+    if max_queued is None:
+        return
+    queued = session.scalar(select(func.count()).select_from(Job).where(Job.status == "queued"))
+    if queued >= max_queued:
+        raise Busy(f"{queued} jobs are queued, the limit is {max_queued} (SHM_MAX_QUEUED_JOBS); try again later")
 
 
 def get_job(*, session: Session, job_id: str) -> Job:
@@ -71,8 +80,17 @@ def simulation_options(*, crossing: Crossing, request: dict[str, Any], profiles_
     return options
 
 
+#: Most wheels one simulation job may run: a case takes up to ~0.1 s (benchmarks/sim.py's target), so
+#: a job stays within minutes of one worker; larger studies are several jobs.
+MAX_SIMULATION_WHEELS = 1000
+
+
 def check_simulation_options(options: dict[str, Any]) -> None:
-    """Reject at request time what the simulator would reject (unknown effect, value out of range)."""
+    """Reject at request time what the simulator would reject (unknown effect, value out of range),
+    and more wheels than :data:`MAX_SIMULATION_WHEELS`."""
+    if int(options.get("wheels", 1)) > MAX_SIMULATION_WHEELS:
+        raise InvalidRequest(f"wheels: at most {MAX_SIMULATION_WHEELS} per simulation job "
+                             f"(MAX_SIMULATION_WHEELS), {options['wheels']} asked")
     try:
         from sim.simulation import SimulationOptions
     except ImportError:  # a build without the simulator: the job will say so

@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import uuid
 from dataclasses import dataclass
+from datetime import datetime
 from typing import Any
 
 from pydantic import ValidationError
-from sqlalchemy import select
+from sqlalchemy import and_, or_, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, selectinload
 
-from service.core.crossings import register_crossing
-from service.core.jobs import create_job
+from service.core.crossings import get_crossing, register_crossing
+from service.core.jobs import check_queue, create_job
+from service.core.pages import DEFAULT_PASSAGES, decode_cursor, page
 from service.core.validation import VALIDATORS, ValidatorDied
 from service.db.models import Crossing, Passage, Recording
 from service.db.session import Database
@@ -121,7 +123,7 @@ def registration_from_installation(installation: Any, crossing_id: str) -> Cross
 
 
 def accept_upload(*, db: Database, storage: Storage, staged: StagedFile, crossing_id: str,
-                  register: bool = False) -> Accepted:
+                  register: bool = False, max_queued_jobs: int | None = None) -> Accepted:
     """Validate a staged upload completely, store it under its sha256, create its ingest job.
 
     Runs in a worker thread (validation reads the whole file). Nothing is
@@ -136,6 +138,8 @@ def accept_upload(*, db: Database, storage: Storage, staged: StagedFile, crossin
             return same
         if staged.size_bytes == 0:
             raise RecordingRejected("an esahm/1 recording is an MCAP file", "the body is empty")
+        with db.read_session() as session:  # before the work of validating (repeats above still answer)
+            check_queue(session=session, max_queued=max_queued_jobs)
         installation = validate_recording(str(staged.path))
         with db.read_session() as session:
             crossing = session.get(Crossing, crossing_id)
@@ -180,20 +184,49 @@ def get_recording(*, session: Session, recording_id: str) -> Recording:
     return recording
 
 
-def recording_wheels(*, session: Session, recording_id: str) -> dict[str, Any]:
-    """The recording as ``shm ingest --json`` prints it (``recordings[]`` entry)."""
+def recording_wheels(*, session: Session, recording_id: str, limit: int = DEFAULT_PASSAGES,
+                     cursor: str | None = None) -> dict[str, Any]:
+    """The recording as ``shm ingest --json`` prints it (``recordings[]`` entry), ``limit`` passages at a
+    time (in order), with ``next``: the cursor of the next passages, or None when these are the last."""
     recording = get_recording(session=session, recording_id=recording_id)
-    passages = session.scalars(
-        select(Passage).where(Passage.recording_id == recording.id).order_by(Passage.index)
-        .options(selectinload(Passage.wheels))
-    ).all()
+    query = (select(Passage).where(Passage.recording_id == recording.id).order_by(Passage.index)
+             .options(selectinload(Passage.wheels)).limit(limit + 1))
+    if cursor:
+        (after,) = decode_cursor(cursor, int)
+        query = query.where(Passage.index > after)
+    passages, after = page(list(session.scalars(query)), limit, lambda p: (p.index,))
     return {
         "id": recording.id,
         "status": public_status(recording.status),
         "file": recording.path.rsplit("/", 1)[-1],
         "crossing_id": recording.crossing_id,
         "passages": [{**passage.data, "wheels": [wheel.data for wheel in passage.wheels]} for passage in passages],
+        "next": after,
     }
+
+
+def recording_out(recording: Recording) -> dict[str, Any]:
+    """``GET /recordings/{rid}``'s fields."""
+    return {"id": recording.id, "status": public_status(recording.status), "error": recording.error,
+            "crossing_id": recording.crossing_id, "sha256": recording.sha256, "size_bytes": recording.size_bytes,
+            "job_id": recording.job_id, "uploaded_at": recording.uploaded_at.isoformat()}
+
+
+def recordings_page(*, session: Session, crossing_id: str, limit: int, cursor: str | None = None) -> dict[str, Any]:
+    """A crossing's recordings, oldest upload first: ``{"items": [recording_out], "next"}``."""
+    get_crossing(session=session, crossing_id=crossing_id)
+    query = (select(Recording).where(Recording.crossing_id == crossing_id)
+             .order_by(Recording.uploaded_at, Recording.id).limit(limit + 1))
+    if cursor:
+        uploaded_text, after_id = decode_cursor(cursor, str, str)
+        try:
+            uploaded = datetime.fromisoformat(uploaded_text)
+        except ValueError:
+            raise InvalidRequest(f"cursor {cursor!r} is not one this API gave (use the 'next' of a page)") from None
+        query = query.where(or_(Recording.uploaded_at > uploaded,
+                                and_(Recording.uploaded_at == uploaded, Recording.id > after_id)))
+    rows, after = page(list(session.scalars(query)), limit, lambda r: (r.uploaded_at.isoformat(), r.id))
+    return {"items": [recording_out(r) for r in rows], "next": after}
 
 
 def recordings_in_period(*, session: Session, crossing_id: str, start_ns: int | None, end_ns: int | None) -> list[Recording]:

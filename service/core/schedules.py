@@ -14,15 +14,16 @@ from __future__ import annotations
 import hashlib
 import json
 import uuid
-from datetime import timedelta
+from datetime import datetime, timedelta
 from typing import Any
 
 from pydantic import TypeAdapter
-from sqlalchemy import func, select
+from sqlalchemy import and_, func, or_, select
 from sqlalchemy.orm import Session
 
 from service.core.crossings import crossing_payload, get_crossing, latest_profile
 from service.core.jobs import create_job, recording_paths, simulation_payload
+from service.core.pages import decode_cursor, page
 from service.core.periods import ns_to_iso, period_ns
 from service.core.recordings import recordings_in_period
 from service.db.models import Crossing, Job, Passage, Recording, Schedule, utcnow
@@ -38,7 +39,12 @@ def iso_duration(value: timedelta) -> str:
     return _DURATION.dump_python(value, mode="json")
 
 
-def create_schedule(*, session: Session, data: ScheduleCreate) -> Schedule:
+def create_schedule(*, session: Session, data: ScheduleCreate, min_every_s: float = 0.0) -> Schedule:
+    """Store a schedule; one firing more often than every ``min_every_s`` seconds is refused
+    (each run creates jobs: the limit bounds the work a schedule can queue)."""
+    if data.every.total_seconds() < min_every_s:
+        raise InvalidRequest(f"every must be at least {iso_duration(timedelta(seconds=min_every_s))} "
+                             f"(SHM_MIN_SCHEDULE_EVERY_S = {min_every_s:g} s)")
     get_crossing(session=session, crossing_id=data.crossing_id)
     _check_params(data.task, data.params)
     schedule = Schedule(
@@ -68,6 +74,21 @@ def _check_params(task: str, params: dict[str, Any]) -> None:
 
 def list_schedules(*, session: Session) -> list[Schedule]:
     return list(session.scalars(select(Schedule).order_by(Schedule.created_at, Schedule.id)).all())
+
+
+def schedules_page(*, session: Session, limit: int, cursor: str | None = None) -> dict[str, Any]:
+    """``{"items": [ScheduleOut], "next"}``, oldest first."""
+    query = select(Schedule).order_by(Schedule.created_at, Schedule.id).limit(limit + 1)
+    if cursor:
+        created_text, after_id = decode_cursor(cursor, str, str)
+        try:
+            created = datetime.fromisoformat(created_text)
+        except ValueError:
+            raise InvalidRequest(f"cursor {cursor!r} is not one this API gave (use the 'next' of a page)") from None
+        query = query.where(or_(Schedule.created_at > created,
+                                and_(Schedule.created_at == created, Schedule.id > after_id)))
+    rows, after = page(list(session.scalars(query)), limit, lambda s: (s.created_at.isoformat(), s.id))
+    return {"items": [schedule_out(s) for s in rows], "next": after}
 
 
 def delete_schedule(*, session: Session, schedule_id: str) -> None:

@@ -110,7 +110,7 @@ def test_whole_flow(tmp_path, database_url):
 
         crossing = client.get(f"{API}/crossings/{CROSSING_ID}", headers=engineer).json()
         assert crossing["n_recordings"] == 1
-        assert [c["id"] for c in client.get(f"{API}/crossings", headers=engineer).json()] == [CROSSING_ID]
+        assert [c["id"] for c in client.get(f"{API}/crossings", headers=engineer).json()["items"]] == [CROSSING_ID]
 
         # Profiles: a valid document is stored once; an invalid one names the rule.
         document = json.dumps(_profiles_document()).encode()

@@ -339,3 +339,73 @@ def test_two_processes_elect_one_runner(tmp_path, database_url):
         first.stop()
         if second is not None:
             second.stop()
+
+
+def _all_pages(client, url: str, *, limit: int, key: str = "items", **params) -> list[list]:
+    pages, cursor = [], None
+    while True:
+        answer = client.get(url, headers=ADMIN, params={**params, "limit": limit, **({"cursor": cursor} if cursor else {})})
+        assert answer.status_code == 200, answer.text
+        body = answer.json()
+        pages.append(body[key])
+        cursor = body["next"]
+        if cursor is None:
+            return pages
+
+
+def test_lists_come_in_pages(tmp_path, database_url):
+    settings = make_settings(tmp_path / "data", database_url, run_schedules=False)
+    with TestClient(create_app(settings)) as client:
+        ids = [f"XO-{i:03d}" for i in range(5)]
+        for crossing_id in ids:
+            client.post(f"{API}/crossings", json=crossing_body(crossing_id), headers=ADMIN)
+        pages = _all_pages(client, f"{API}/crossings", limit=2)
+        assert [len(p) for p in pages] == [2, 2, 1]
+        assert [c["id"] for p in pages for c in p] == ids
+        assert client.get(f"{API}/crossings", headers=ADMIN).json()["next"] is None  # default page holds them
+        for crossing_id in ids[:3]:
+            client.post(f"{API}/schedules", headers=ADMIN, json={"crossing_id": crossing_id, "task": "assess",
+                                                                 "every": "P1D"})
+        schedules = [s["crossing_id"] for p in _all_pages(client, f"{API}/schedules", limit=2) for s in p]
+        assert schedules == ids[:3]
+
+        recordings = [client.post(f"{API}/crossings/{ids[0]}/recordings", headers=ADMIN, content=write_recording(
+            tmp_path / f"r{i}.mcap", crossing_id=ids[0], seed=30 + i, n_passages=3).read_bytes()).json()
+            for i in range(3)]
+        listed = [r["id"] for p in _all_pages(client, f"{API}/crossings/{ids[0]}/recordings", limit=2) for r in p]
+        assert sorted(listed) == sorted(r["id"] for r in recordings) and len(listed) == 3
+        assert client.get(f"{API}/crossings/{ids[1]}/recordings", headers=ADMIN).json() == {"items": [], "next": None}
+        assert client.get(f"{API}/crossings/XO-NONE/recordings", headers=ADMIN).status_code == 404
+
+        first = recordings[0]
+        assert wait_job(client.get, first["job_id"], ADMIN)["status"] == "done"
+        whole = client.get(f"{API}/recordings/{first['id']}/wheels", headers=ADMIN).json()
+        assert len(whole["passages"]) == 3 and whole["next"] is None
+        passages = _all_pages(client, f"{API}/recordings/{first['id']}/wheels", limit=2, key="passages")
+        assert [p for page in passages for p in page] == whole["passages"]
+        assert [len(p) for p in passages] == [2, 1]
+
+        for bad in ("not-a-cursor", "W10"):  # not base64 JSON; a JSON list of the wrong shape
+            assert client.get(f"{API}/crossings", headers=ADMIN, params={"cursor": bad}).status_code == 422
+        assert client.get(f"{API}/crossings", headers=ADMIN, params={"limit": 100_000}).status_code == 422
+
+
+def test_limits_on_work_name_the_limit(tmp_path, database_url):
+    settings = make_settings(tmp_path / "data", database_url, run_schedules=False, max_queued_jobs=1)
+    with TestClient(create_app(settings)) as client:
+        client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
+        too_many = client.post(f"{API}/crossings/{CROSSING_ID}/simulations", headers=ADMIN, json={"wheels": 5000})
+        assert too_many.status_code == 422 and "MAX_SIMULATION_WHEELS" in too_many.text
+        too_often = client.post(f"{API}/schedules", headers=ADMIN,
+                                json={"crossing_id": CROSSING_ID, "task": "assess", "every": "PT10S"})
+        assert too_often.status_code == 422 and "SHM_MIN_SCHEDULE_EVERY_S" in too_often.text
+
+        client.app.state.runtime.runner.active = False  # nothing leaves the queue
+        assert client.post(f"{API}/crossings/{CROSSING_ID}/simulations", headers=ADMIN, json={}).status_code == 202
+        busy = client.post(f"{API}/crossings/{CROSSING_ID}/simulations", headers=ADMIN, json={})
+        assert busy.status_code == 429 and "SHM_MAX_QUEUED_JOBS" in busy.text and busy.headers["Retry-After"]
+        upload = client.post(f"{API}/crossings/{CROSSING_ID}/recordings", headers=ADMIN,
+                             content=write_recording(tmp_path / "a.mcap", seed=40).read_bytes())
+        assert upload.status_code == 429 and "SHM_MAX_QUEUED_JOBS" in upload.text
+        with client.app.state.runtime.db.read_session() as session:
+            assert session.scalar(select(func.count()).select_from(Recording)) == 0  # nothing stored

@@ -52,7 +52,7 @@ def test_schedule_validation(tmp_path, database_url):
 
 
 def test_schedules_fire_persist_and_catch_up(tmp_path, database_url):
-    settings = make_settings(tmp_path / "data", database_url)
+    settings = make_settings(tmp_path / "data", database_url, min_schedule_every_s=1)
     with TestClient(create_app(settings)) as client:
         runtime = client.app.state.runtime
         client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
@@ -71,14 +71,14 @@ def test_schedules_fire_persist_and_catch_up(tmp_path, database_url):
         assert jobs[0].payload["geometry"] == "designed"  # no profiles uploaded: designed only
         assert client.delete(f"{API}/schedules/{fast_id}", headers=ADMIN).status_code == 204
         assert runtime.schedules.job_ids() == [daily["id"]]
-        assert [s["id"] for s in client.get(f"{API}/schedules", headers=ADMIN).json()] == [daily["id"]]
+        assert [s["id"] for s in client.get(f"{API}/schedules", headers=ADMIN).json()["items"]] == [daily["id"]]
         assert _jobs_of(runtime, daily["id"]) == []
         runtime.runner.wait_idle(60)
 
     # Restart: the daily schedule is back, with the same next run time.
     with TestClient(create_app(settings)) as client:
         runtime = client.app.state.runtime
-        listed = client.get(f"{API}/schedules", headers=ADMIN).json()
+        listed = client.get(f"{API}/schedules", headers=ADMIN).json()["items"]
         assert [(s["id"], s["next_run_at"]) for s in listed] == [(daily["id"], daily["next_run_at"])]
         assert runtime.schedules.job_ids() == [daily["id"]]
         with runtime.db.session() as session:
@@ -90,7 +90,7 @@ def test_schedules_fire_persist_and_catch_up(tmp_path, database_url):
         jobs = _wait_for(lambda: _jobs_of(runtime, daily["id"]))
         assert len(jobs) == 1 and jobs[0].kind == "assessment"  # one catch-up run, coalesced
         assert jobs[0].payload["crossing"]["id"] == CROSSING_ID
-        listed = client.get(f"{API}/schedules", headers=ADMIN).json()[0]
+        listed = client.get(f"{API}/schedules", headers=ADMIN).json()["items"][0]
         assert listed["last_run_at"] is not None and listed["next_run_at"] > listed["last_run_at"]
         runtime.runner.wait_idle(60)
 

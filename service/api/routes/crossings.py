@@ -9,8 +9,10 @@ from starlette.concurrency import run_in_threadpool
 from service.api.deps import CrossingId, EngineerDep, ReadSessionDep, RuntimeDep, SessionDep, ViewerDep
 from service.api.locations import API_PREFIX, LOCATION
 from service.api.negotiation import tabular, tabular_openapi
+from service.api.paging import CursorQuery, LimitQuery
 from service.core import crossings, indicators, references, wheels
-from service.core.jobs import create_job, simulation_payload
+from service.core.jobs import check_queue, create_job, simulation_payload
+from service.core.pages import DEFAULT_PAGE
 from service.core.schedules import diagnosis_payload
 from service.exceptions import InvalidRequest
 from service.schemas import (
@@ -27,6 +29,7 @@ from service.schemas import (
     ReferencePeriodOut,
     SimulationRequest,
 )
+from service.schemas import CrossingPage
 from service.tables import DAY_COLUMNS, WHEEL_COLUMNS, day_rows
 
 router = APIRouter(tags=["crossings"])
@@ -48,9 +51,10 @@ def register_crossing(body: CrossingCreate, session: SessionDep, response: Respo
     return crossings.crossing_out(session=session, crossing=crossing)
 
 
-@router.get("/crossings", response_model=list[CrossingOut])
-def list_crossings(session: ReadSessionDep, _: ViewerDep) -> list[CrossingOut]:
-    return crossings.list_crossings(session=session)
+@router.get("/crossings", response_model=CrossingPage, summary="crossings by id, a page at a time")
+def list_crossings(session: ReadSessionDep, _: ViewerDep, limit: LimitQuery = DEFAULT_PAGE,
+                   cursor: CursorQuery = None) -> CrossingPage:
+    return crossings.crossings_page(session=session, limit=limit, cursor=cursor)
 
 
 @router.get("/crossings/{crossing_id}", response_model=CrossingOut)
@@ -157,6 +161,7 @@ def start_simulation(crossing_id: CrossingId, body: SimulationRequest, runtime: 
     crossing = crossings.get_crossing(session=session, crossing_id=crossing_id)
     payload = simulation_payload(session=session, storage=runtime.storage, crossing=crossing,
                                  request=body.model_dump())
+    check_queue(session=session, max_queued=runtime.settings.max_queued_jobs)
     job = create_job(session=session, kind="simulation", payload=payload, crossing_id=crossing_id)
     session.commit()
     runtime.runner.submit(job.id)
@@ -171,6 +176,7 @@ def start_diagnosis(crossing_id: CrossingId, body: DiagnosisRequest, runtime: Ru
     crossing = crossings.get_crossing(session=session, crossing_id=crossing_id)
     payload = diagnosis_payload(session=session, storage=runtime.storage, crossing=crossing,
                                 request=body.model_dump(by_alias=True))
+    check_queue(session=session, max_queued=runtime.settings.max_queued_jobs)
     job = create_job(session=session, kind="diagnosis", payload=payload, crossing_id=crossing_id)
     session.commit()
     runtime.runner.submit(job.id)

@@ -7,10 +7,12 @@ from starlette.concurrency import run_in_threadpool
 
 from service.api.deps import CrossingId, EngineerDep, ObjectId, ReadSessionDep, RuntimeDep, ViewerDep
 from service.api.locations import API_PREFIX, LOCATION
+from service.api.paging import CursorQuery, LimitQuery
 from service.core import crossings, recordings
+from service.core.pages import DEFAULT_PAGE, DEFAULT_PASSAGES, MAX_PASSAGES
 from service.exceptions import NotFound
 from service.metrics import UPLOAD_BYTES, UPLOADS
-from service.schemas import RecordingAccepted, RecordingOut, RecordingWheels
+from service.schemas import RecordingAccepted, RecordingOut, RecordingPage, RecordingWheels
 from service.storage import UploadTooLarge
 
 router = APIRouter(tags=["recordings"])
@@ -59,7 +61,8 @@ async def upload_recording(
         raise HTTPException(413, str(exc)) from exc
     try:
         accepted = await run_in_threadpool(recordings.accept_upload, db=runtime.db, storage=runtime.storage,
-                                           staged=staged, crossing_id=crossing_id, register=register)
+                                           staged=staged, crossing_id=crossing_id, register=register,
+                                           max_queued_jobs=runtime.settings.max_queued_jobs)
     except recordings.RecordingRejected:
         UPLOADS.labels(outcome="rejected").inc()
         raise
@@ -85,6 +88,17 @@ def get_recording(recording_id: ObjectId, session: ReadSessionDep, _: ViewerDep)
 
 
 @router.get("/recordings/{recording_id}/wheels", response_model=RecordingWheels,
-            summary="the wheels of a recording, as in shm ingest --json")
-def recording_wheels(recording_id: ObjectId, session: ReadSessionDep, _: ViewerDep) -> RecordingWheels:
-    return recordings.recording_wheels(session=session, recording_id=recording_id)
+            summary="the wheels of a recording, as in shm ingest --json, limit passages at a time")
+def recording_wheels(
+    recording_id: ObjectId, session: ReadSessionDep, _: ViewerDep,
+    limit: Annotated[int, Query(ge=1, le=MAX_PASSAGES, description="passages per page")] = DEFAULT_PASSAGES,
+    cursor: CursorQuery = None,
+) -> RecordingWheels:
+    return recordings.recording_wheels(session=session, recording_id=recording_id, limit=limit, cursor=cursor)
+
+
+@router.get("/crossings/{crossing_id}/recordings", response_model=RecordingPage,
+            summary="the crossing's recordings, oldest upload first, a page at a time")
+def crossing_recordings(crossing_id: CrossingId, session: ReadSessionDep, _: ViewerDep, limit: LimitQuery = DEFAULT_PAGE,
+                        cursor: CursorQuery = None) -> RecordingPage:
+    return recordings.recordings_page(session=session, crossing_id=crossing_id, limit=limit, cursor=cursor)
