@@ -20,6 +20,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from service.security import public_message
+
 
 @dataclass(frozen=True)
 class JobKind:
@@ -62,7 +64,9 @@ def execute(kind: str, payload: dict[str, Any]) -> dict[str, Any]:
     except Exception as exc:  # the whole failure travels back as text
         return {
             "ok": False,
-            "error": str(exc) or type(exc).__name__,
+            # Served by GET /jobs/{id}: messages that name a file they read (an ingest job's RecordingError)
+            # keep its name only, never the server path.
+            "error": public_message(str(exc)) or type(exc).__name__,
             "error_type": type(exc).__name__,
             "invalid_input": isinstance(exc, ValueError),
             "traceback": traceback.format_exc(limit=8),
