@@ -9,12 +9,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from service.core.crossings import get_crossing
 from service.core.periods import ns_to_iso, period_ns
 from service.db.models import Wheel
+from service.exceptions import InvalidRequest
 
 # A wheel's impact lies within a second of its time at the TP (crossing zone -0.5..1.0 m).
 _MARGIN_NS = 10_000_000_000
@@ -49,6 +50,26 @@ def crossing_wheels(*, session: Session, crossing_id: str, start_ns: int | None 
     return [_as_ingest_wheel(row) for row in rows]
 
 
+#: Most stored wheels one indicators request loads (a few hundred MB as ingest wheels): 78 days of a
+#: crossing passed by 200 trains of 32 wheels a day; a longer period is asked for in parts.
+MAX_INDICATOR_WHEELS = 500_000
+
+
+def _check_wheel_count(*, session: Session, crossing_id: str, start_ns: int | None, end_ns: int | None,
+                       direction: str | None) -> None:
+    query = select(func.count()).select_from(Wheel).where(Wheel.crossing_id == crossing_id)
+    if start_ns is not None:
+        query = query.where(Wheel.time_at_tp_ns >= start_ns - _MARGIN_NS)
+    if end_ns is not None:
+        query = query.where(Wheel.time_at_tp_ns < end_ns + _MARGIN_NS)
+    if direction:
+        query = query.where(Wheel.direction == direction)
+    n_wheels = session.scalar(query)
+    if n_wheels > MAX_INDICATOR_WHEELS:
+        raise InvalidRequest(f"the period holds {n_wheels} wheels, more than {MAX_INDICATOR_WHEELS} "
+                             "(MAX_INDICATOR_WHEELS): ask for a shorter period with from and to")
+
+
 def crossing_indicators(*, session: Session, crossing_id: str, start: str | None, end: str | None,
                         direction: str | None = None,
                         speed_kmh: tuple[float, float] | None = None) -> dict[str, Any]:
@@ -58,6 +79,8 @@ def crossing_indicators(*, session: Session, crossing_id: str, start: str | None
     crossing = get_crossing(session=session, crossing_id=crossing_id)
     timezone = crossing.timezone or "UTC"
     start_ns, end_ns = period_ns(start, end)
+    _check_wheel_count(session=session, crossing_id=crossing_id, start_ns=start_ns, end_ns=end_ns,
+                       direction=direction)
     wheels = crossing_wheels(session=session, crossing_id=crossing_id, start_ns=start_ns, end_ns=end_ns,
                              direction=direction)
     filters = {"direction": direction, "start_ns": start_ns, "end_ns": end_ns, "speed_kmh": speed_kmh}

@@ -18,6 +18,7 @@ from sqlalchemy import func, select
 
 from service.api.app import create_app
 from service.core import crossings as crossings_core
+from service.core import indicators as indicators_core
 from service.core import validation
 from service.core.jobs import create_job
 from service.db.models import Profile, Recording
@@ -409,3 +410,21 @@ def test_limits_on_work_name_the_limit(tmp_path, database_url):
         assert upload.status_code == 429 and "SHM_MAX_QUEUED_JOBS" in upload.text
         with client.app.state.runtime.db.read_session() as session:
             assert session.scalar(select(func.count()).select_from(Recording)) == 0  # nothing stored
+
+
+def test_indicators_refuse_a_period_with_too_many_wheels(tmp_path, database_url, monkeypatch):
+    settings = make_settings(tmp_path / "data", database_url, run_schedules=False)
+    with TestClient(create_app(settings)) as client:
+        client.post(f"{API}/crossings", json=crossing_body(), headers=ADMIN)
+        answer = client.post(f"{API}/crossings/{CROSSING_ID}/recordings", headers=ADMIN, content=write_recording(
+            tmp_path / "a.mcap", seed=41, n_passages=2, passage_every_ns=24 * 3_600 * 10**9).read_bytes()).json()
+        assert wait_job(client.get, answer["job_id"], ADMIN)["status"] == "done"
+        url = f"{API}/crossings/{CROSSING_ID}/indicators"
+        whole = client.get(url, headers=ADMIN).json()
+        day0 = client.get(url, headers=ADMIN, params={"from": "2026-11-02", "to": "2026-11-02"}).json()
+        assert 0 < day0["indicators"]["n_wheels"] < whole["indicators"]["n_wheels"]
+        passages = client.get(f"{API}/recordings/{answer['id']}/wheels", headers=ADMIN).json()["passages"]
+        monkeypatch.setattr(indicators_core, "MAX_INDICATOR_WHEELS", len(passages[0]["wheels"]))  # day 0's
+        refused = client.get(url, headers=ADMIN)  # no period: every wheel of the crossing
+        assert refused.status_code == 422 and "MAX_INDICATOR_WHEELS" in refused.text
+        assert client.get(url, headers=ADMIN, params={"from": "2026-11-02", "to": "2026-11-02"}).status_code == 200
