@@ -137,6 +137,7 @@ def test_keys_are_listed_revoked_and_expire_at_once(tmp_path, database_url, monk
         first = client.get(f"{API}/keys", params={"limit": 1}, headers=ADMIN).json()
         second = client.get(f"{API}/keys", params={"limit": 1, "cursor": first["next"]}, headers=ADMIN).json()
         assert len(first["items"]) == 1 and second["items"][0]["id"] > first["items"][0]["id"]
+        assert client.get(f"{API}/keys", params={"cursor": "bm90LWEtY3Vyc29y"}, headers=ADMIN).status_code == 422
         assert client.get(f"{API}/keys", headers=auth(viewer["key"])).status_code == 403
 
         assert client.delete(f"{API}/keys/{viewer['id']}", headers=auth(engineer["key"])).status_code == 403

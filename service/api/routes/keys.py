@@ -3,10 +3,12 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated
 
-from fastapi import APIRouter, Path, Query, Response, status
+from fastapi import APIRouter, Path, Response, status
 
 from service.api.deps import AdminDep, ReadSessionDep, SessionDep
+from service.api.paging import CursorQuery, LimitQuery
 from service.core import keys
+from service.core.pages import DEFAULT_PAGE, decode_cursor, page
 from service.db.models import ApiKey
 from service.schemas import KeyCreate, KeyCreated, KeyList, KeyOut
 from service.security import display_prefix
@@ -34,14 +36,12 @@ def create_key(body: KeyCreate, session: SessionDep, _: AdminDep) -> KeyCreated:
 
 @router.get("/keys", response_model=KeyList,
             summary="admin: the keys (id, role, created, last used, expiry, revocation; never the key), by id")
-def list_keys(
-    session: ReadSessionDep, _: AdminDep,
-    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
-    cursor: Annotated[str | None, Query(pattern=r"^[0-9]{1,18}$", description="the previous page's next")] = None,
-) -> KeyList:
-    rows = keys.list_keys(session=session, limit=limit + 1, after_id=None if cursor is None else int(cursor))
-    page = rows[:limit]
-    return KeyList(items=[key_out(r) for r in page], next=str(page[-1].id) if len(rows) > limit else None)
+def list_keys(session: ReadSessionDep, _: AdminDep, limit: LimitQuery = DEFAULT_PAGE,
+              cursor: CursorQuery = None) -> KeyList:
+    after = decode_cursor(cursor, int)[0] if cursor else None
+    rows, next_cursor = page(keys.list_keys(session=session, limit=limit + 1, after_id=after), limit,
+                             lambda row: (row.id,))
+    return KeyList(items=[key_out(r) for r in rows], next=next_cursor)
 
 
 @router.delete("/keys/{key_id}", status_code=status.HTTP_204_NO_CONTENT,
