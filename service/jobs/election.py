@@ -48,6 +48,7 @@ class RunnerLock:
             return False
         try:  # the lock lives as long as its connection: check that it is still there
             self._connection.execute(text("SELECT 1"))
+            self._connection.commit()  # never left idle in a transaction (a snapshot held, a timeout)
             return True
         except Exception:
             log.warning("the job runner's lock connection was lost")
