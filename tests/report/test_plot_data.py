@@ -1,8 +1,14 @@
 """The data behind each plot (the page's CSV links) and the global wavelet spectrum plot."""
 
+import base64
+import csv
+import io
+import re
+
 import numpy as np
 import pytest
 
+from service.report.html import report_page
 from service.report.plots import PLOTS, global_wavelet_spectrum, plot_tables, wavelet_spectra
 from service.tables import to_csv
 
@@ -47,3 +53,19 @@ def test_no_spectrum_without_simulated_histories(report_doc):
                                                   if k not in ("designed_g", "worn_g")}})
     assert wavelet_spectra(doc) is None and global_wavelet_spectrum(doc) is None
     assert "global_wavelet_spectrum" not in plot_tables(doc)
+
+
+def test_report_page_links_each_plots_data_as_csv(report_doc):
+    page = report_page(report_doc)
+    links = re.findall(r'<a class="plot-data" download="([^"]+)"\s+href="data:text/csv;base64,([^"]+)"', page)
+    tables = plot_tables(report_doc)
+    assert sorted(name for name, _ in links) == sorted(f"XO-TEST-1-{name}.csv" for name in tables)
+    by_name = {name: base64.b64decode(data).decode() for name, data in links}
+    rows = list(csv.DictReader(io.StringIO(by_name["XO-TEST-1-aligned_histories.csv"])))
+    assert [float(r["time_s"]) for r in rows] == report_doc["plot_data"]["aligned"]["time_s"]
+    assert 'id="plot-global_wavelet_spectrum"' in page
+
+
+def test_report_page_escapes_what_the_document_says(report_doc):
+    page = report_page(dict(report_doc, decided_by=["<script>alert(1)</script> & more"]))
+    assert "<script>alert(1)" not in page and "&lt;script&gt;alert(1)&lt;/script&gt; &amp; more" in page

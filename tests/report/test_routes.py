@@ -4,6 +4,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from service.api.app import create_app
+from service.report.plots import PLOTS
 from service.settings import Settings
 
 pytestmark = pytest.mark.service
@@ -62,7 +63,7 @@ def test_stored_assessment_is_the_report_and_the_page(client, report_doc):
     assert page.status_code == 303 and page.headers["location"] == "/crossings/XO-TEST-1"
     page = client.get("/crossings/XO-TEST-1")  # the cookie now carries the key
     assert page.status_code == 200 and "text/html" in page.headers["content-type"]
-    assert page.text.count('<img class="plot"') == 6
+    assert page.text.count('<img class="plot"') == len(PLOTS)
     assert "No diagnosis has been run" in page.text and "shm diagnose" in page.text
     listing = client.get("/crossings")
     assert listing.status_code == 200 and 'href="/crossings/XO-TEST-1"' in listing.text
@@ -96,7 +97,7 @@ def test_stored_diagnosis_job_is_in_the_report_and_the_page(client, diagnosis_re
     assert diagnosis["fit"] == diagnosis_result["fit"] and body["stage"] == "highly_degraded"
     page = client.get("/crossings/XO-TEST-1", headers=_auth()).text
     assert f"<code>{diagnosis_result['mechanism']}</code>" in page and "No diagnosis has been run" not in page
-    assert page.count('<img class="diagnosis-plot"') == 1 and page.count('<img class="plot"') == 6
+    assert page.count('<img class="diagnosis-plot"') == 1 and page.count('<img class="plot"') == len(PLOTS)
 
 
 @pytest.mark.slow
