@@ -26,7 +26,8 @@ from service.comparator.stage import condition_stage
 
 DAY_NS = 86_400 * 10**9
 T0 = 1_793_000_000 * 10**9  # 2026-10-26
-EXTERNAL = Path("/work/shared/data/external")
+# the shared data beside the repository, as tests/diagnosis/test_external.py finds it
+EXTERNAL = Path(__file__).resolve().parents[3] / "shared" / "data" / "external"
 
 
 def _write_period(folder: Path, *, seed: int, mean_g: float, x_mean: float = 0.23, day0: int = 0, days: int = 2,
