@@ -27,11 +27,13 @@ from sqlalchemy import func, select, text
 from sqlalchemy.orm import Session
 
 from service.core.crossings import get_crossing
+from service.core.indicators import crossing_indicators
 from service.core.jobs import create_job, latest_done_jobs
 from service.core.recordings import recordings_in_period
 from service.core.references import find_reference
 from service.core.schedules import assessment_payload
 from service.db.models import Job, Recording, Wheel
+from service.exceptions import InvalidRequest
 from service.security import public_message
 
 ACTIVE = ("queued", "running")
@@ -80,8 +82,7 @@ def what_exists(session: Session, crossing_id: str, *, with_indicators: bool) ->
     among the recordings an assessment would use: the assessment takes one direction, so fewer than
     ``needed_wheels`` there means it cannot run.
     """
-    from service.comparator.measured import MIN_WHEELS
-    from service.core.indicators import crossing_indicators
+    from service.comparator.measured import MIN_WHEELS  # the comparator (numpy) loads with the first report
 
     reference = find_reference(session=session, crossing_id=crossing_id)
     assessed = recordings_in_period(session=session, crossing_id=crossing_id,
@@ -175,8 +176,6 @@ def assessed_report(runtime, crossing_id: str, *, timeout_s: float = 3600.0, pol
     InvalidRequest when the crossing cannot be assessed (too few wheels, no recording, a failed job),
     with the reason; NotFound without the crossing.
     """
-    from service.exceptions import InvalidRequest
-
     deadline = time.monotonic() + timeout_s
     while True:
         state = report_state(runtime, crossing_id)

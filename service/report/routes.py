@@ -27,8 +27,15 @@ from fastapi import APIRouter, HTTPException, Request, Response, status
 from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse
 
 from service.api.deps import CrossingId, RuntimeDep, ViewerDep
+from service.api.locations import API_PREFIX, LOCATION
+from service.core.crossings import list_crossings
+from service.core.jobs import latest_done_jobs
+from service.core.keys import authenticate
 from service.db.models import utcnow
+from service.exceptions import NotFound
 from service.report.reports import iso, report_state
+from service.schemas import ReportAnswer, ReportPending
+from service.security import role_allows
 
 api_router = APIRouter(tags=["report"])
 pages_router = APIRouter(include_in_schema=False)
@@ -43,7 +50,6 @@ def how_to_diagnose(crossing_id: str) -> list[str]:
 
 def latest_diagnosis(session, crossing_id: str) -> dict[str, Any]:
     """The newest done diagnosis job's report, or ``{"status": "not_run", "how_to_run": [...]}``."""
-    from service.core.jobs import latest_done_jobs
 
     for job in latest_done_jobs(session=session, crossing_id=crossing_id, kind="diagnosis", limit=1):
         if job.result:
@@ -71,8 +77,11 @@ def _pending_detail(state: dict) -> str:
     return "the crossing has no ingested recording to assess yet"
 
 
-@api_router.get("/crossings/{crossing_id}/report",
-                responses={202: {"description": "being computed: an assessment job is queued or running (job_id)"},
+@api_router.get("/crossings/{crossing_id}/report", response_model=ReportAnswer,
+                responses={202: {"model": ReportPending, "headers": {**LOCATION, "Retry-After": {
+                                     "description": "seconds", "schema": {"type": "integer"}}},
+                                 "description": "being computed: an assessment job is queued or running (job_id, "
+                                                "at Location)"},
                            404: {"description": "no such crossing, or no ingested recording yet"}})
 def get_report(crossing_id: CrossingId, runtime: RuntimeDep, _caller: ViewerDep) -> Any:
     """Condition stage, trend, damage sources with evidence, measured and simulated indicators, latest diagnosis.
@@ -81,7 +90,6 @@ def get_report(crossing_id: CrossingId, runtime: RuntimeDep, _caller: ViewerDep)
     ``Retry-After``), ``insufficient_data`` or ``failed`` (200, what exists: recordings, wheels,
     ``needed_wheels``, ``regular_wheels``, indicators, and ``detail``).
     """
-    from service.exceptions import NotFound
 
     state = crossing_report(runtime, crossing_id)
     if state["status"] == "done":
@@ -90,7 +98,8 @@ def get_report(crossing_id: CrossingId, runtime: RuntimeDep, _caller: ViewerDep)
         raise NotFound(f"crossing {crossing_id!r} has no ingested recording to assess yet")
     body = dict(state, detail=_pending_detail(state))
     if state["status"] == "computing":
-        return JSONResponse(body, status_code=status.HTTP_202_ACCEPTED, headers={"Retry-After": str(RETRY_AFTER_S)})
+        headers = {"Retry-After": str(RETRY_AFTER_S), "Location": f"{API_PREFIX}/jobs/{state['job_id']}"}
+        return JSONResponse(body, status_code=status.HTTP_202_ACCEPTED, headers=headers)
     return body
 
 
@@ -108,8 +117,6 @@ class PageKey(NamedTuple):
 
 def _viewer_key(runtime, key: str | None) -> PageKey | None:
     """The key's role and expiry when it is active and may read, else None."""
-    from service.core.keys import authenticate
-    from service.security import role_allows
 
     if not key:
         return None
@@ -163,9 +170,7 @@ def crossing_list(request: Request, runtime: RuntimeDep):
     if (redirect := _key_redirect(request, runtime)) is not None:
         return redirect
     _page_caller(request, runtime)
-    from service.core.crossings import list_crossings
-    from service.core.jobs import latest_done_jobs
-    from service.report.html import crossing_list_page
+    from service.report.html import crossing_list_page  # matplotlib: loaded with the first page, not at start
 
     rows = []
     with runtime.db.read_session() as session:

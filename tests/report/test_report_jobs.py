@@ -15,7 +15,7 @@ from sqlalchemy import create_engine, func, select, text
 
 from service.api.app import create_app
 from service.db.models import ApiKey, Job, Wheel
-from tests.service.conftest import database_url  # noqa: F401  (the service tests' database fixture)
+from tests.service.conftest import database_url  # noqa: F401,F811  (the service tests' database fixture)
 from tests.service.factories import (ADMIN_KEY, CROSSING_ID, auth, crossing_body, make_settings, wait_job,
                                      write_recording)
 
@@ -122,7 +122,8 @@ def test_too_few_wheels_renders_what_exists(service, tmp_path, monkeypatch):
 
     page = service.get(f"/crossings/{CROSSING_ID}", headers=ADMIN)
     assert page.status_code == 200, page.text
-    assert f"the assessment needs 20 regular unclipped wheels in one direction, {regular} so far" in page.text
+    words = " ".join(page.text.split())
+    assert f"the assessment needs 20 regular unclipped wheels in one direction, {regular} so far" in words
     assert 'id="indicators"' in page.text and "1 done" in page.text
     data_dir = str(service.app.state.runtime.settings.data_dir.resolve())
     assert data_dir not in page.text and str(tmp_path) not in page.text
@@ -147,7 +148,7 @@ def test_too_few_wheels_renders_what_exists(service, tmp_path, monkeypatch):
         job.error = f"{payload['recordings'][0]}: 7 regular unclipped wheels; at least 20 are needed"
     page = service.get(f"/crossings/{CROSSING_ID}", headers=ADMIN)
     assert page.status_code == 200 and "The assessment of the current recordings failed." in page.text
-    assert "7 regular unclipped wheels" in page.text and data_dir not in page.text and str(tmp_path) not in page.text
+    assert "7 regular unclipped wheels" in " ".join(page.text.split()) and data_dir not in page.text and str(tmp_path) not in page.text
     assert service.get(f"{API}/crossings/{CROSSING_ID}/report", headers=ADMIN).json()["status"] == "failed"
     assert not submitted
 

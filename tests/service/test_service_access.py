@@ -243,7 +243,7 @@ def test_no_error_message_names_a_server_path(tmp_path, database_url):
             ("GET", f"{API}/crossings/{c}/indicators", {"params": {"from": "9999-12-31", "to": "99999-01-01"}}),
             ("POST", f"{API}/schedules", {"json": {"crossing_id": c, "task": "assess", "every": "often"}}),
             ("POST", f"{API}/schedules", {"json": {"crossing_id": "XO-NONE", "task": "assess", "every": "P1D"}}),
-            ("GET", f"/crossings?key=shm_not-a-valid-key", {}),
+            ("GET", "/crossings?key=shm_not-a-valid-key", {}),
             ("GET", f"/crossings/{c}", {}),  # too few wheels: the page of what exists
             ("GET", f"{API}/crossings/{c}/report", {}),
         ]
