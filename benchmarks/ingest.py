@@ -176,13 +176,13 @@ def measure(kind: str, path: str) -> dict:
     return {"kind": kind, "cpu_s": cpu, "wall_s": elapsed, "peak_rss_mb": rss_mb(), "rss_after_imports_mb": before, **info}
 
 
-def run_child(kind: str, path: Path) -> dict:
+def run_child(kind: str, path: Path, core: int = 0) -> dict:
     """One measurement in a fresh process pinned to one core; what it printed
     before its result (the profile) is passed on."""
     env = dict(os.environ, **ONE_CORE_ENV)
     cmd = [sys.executable, __file__, "--measure", kind, str(path)]
     if sys.platform.startswith("linux"):
-        cmd = ["taskset", "-c", "0"] + cmd
+        cmd = ["taskset", "-c", str(core)] + cmd
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
     *printed, result = done.stdout.strip().splitlines()
     if printed:
@@ -201,6 +201,7 @@ def main() -> int:
                         help="samples per message (esahm/1 leaves it to the device) [500: 50 ms at 10 kHz]")
     parser.add_argument("--repeat", type=int, default=3, help="runs per kind; the best time is reported")
     parser.add_argument("--profile", action="store_true", help="also print the full ingest's cProfile")
+    parser.add_argument("--core", type=int, default=0, help="the CPU the measurements are pinned to")
     parser.add_argument("--measure", nargs=2, metavar=("KIND", "FILE"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.measure:
@@ -223,7 +224,7 @@ def main() -> int:
     all_runs = {kind: [] for kind in kinds}
     for _ in range(args.repeat):
         for kind in kinds:
-            all_runs[kind].append(run_child(kind, path))
+            all_runs[kind].append(run_child(kind, path, args.core))
     for kind in kinds:
         runs = all_runs[kind]
         best = min(runs, key=lambda r: r["cpu_s"])
@@ -247,7 +248,7 @@ def main() -> int:
           f"{results['naive']['cpu_s'] / 2 - results['decompress']['cpu_s']:.3f} s for everything else")
     print(f"full ingest found {results['full']['wheels']} wheels in {results['full']['passages']} passages (truth {facts['wheels']})")
     if args.profile:
-        run_child("profile", path)
+        run_child("profile", path, args.core)
     return 0
 
 
