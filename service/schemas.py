@@ -394,6 +394,7 @@ class Report(_Open):
     """``GET /crossings/{id}/report``: the ``shm assess --json`` document of the crossing's recordings, the job
     that computed it, and the latest diagnosis (``diagnosis.status``: ``done`` or ``not_run``)."""
 
+    status: Literal["done"] = "done"
     crossing_id: str
     mode: Literal["design", "history"]
     stage: Literal["as_designed", "moderate_degradation", "degraded", "highly_degraded"]
@@ -429,3 +430,24 @@ class SchedulePage(BaseModel):
 
     items: list[ScheduleOut]
     next: str | None = Field(description="pass as ?cursor= for the next page; null on the last page")
+
+
+class ReportPending(_Open):
+    """``GET /crossings/{id}/report`` without a current report: why (``detail``), and what exists."""
+
+    status: Literal["computing", "insufficient_data", "failed"]
+    crossing_id: str
+    detail: str
+    job_id: str | None = Field(default=None, description="computing: the queued or running assessment job; "
+                                                           "failed: the job that failed")
+    error: str | None = None
+    needed_wheels: int | None = Field(default=None, description="regular unclipped wheels an assessment needs "
+                                                                "in one direction")
+    regular_wheels: int | None = None
+    recordings: dict[str, Any] | None = None
+    wheels: dict[str, Any] | None = None
+    indicators: dict[str, Any] | None = None
+    previous: dict[str, Any] | None = Field(default=None, description="the last report's stage and trend")
+
+
+ReportAnswer = Annotated[Report | ReportPending, Field(discriminator="status")]

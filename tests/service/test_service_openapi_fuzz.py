@@ -64,15 +64,16 @@ def test_default_checks_pass_on_a_live_server(tmp_path, live_server):
     failures: list[str] = []
     succeeded: set[str] = set()
     operations = [result.ok() for result in schema.get_all_operations()]
-    started = time.monotonic()
+    share_s = TIME_BUDGET_S / len(operations)  # each operation's share, so a slow one cannot starve the rest
     for operation in operations:
+        operation_started = time.monotonic()
         runs = [(GenerationMode.POSITIVE, None), (GenerationMode.NEGATIVE, None)]
         if "{crossing_id}" in operation.path:  # once more on the seeded crossing, to reach past its 404
             runs.append((GenerationMode.POSITIVE, {"crossing_id": CROSSING_ID}))
         if operation.label == "DELETE /api/v1/keys/{key_id}":
             runs[0] = (GenerationMode.POSITIVE, {"key_id": throwaway_key_id})
-        for mode, fixed in runs:
-            if time.monotonic() - started > TIME_BUDGET_S:
+        for run_index, (mode, fixed) in enumerate(runs):
+            if run_index and time.monotonic() - operation_started > share_s:
                 break
 
             @settings(max_examples=EXAMPLES_PER_RUN, deadline=None, database=None,
@@ -94,7 +95,6 @@ def test_default_checks_pass_on_a_live_server(tmp_path, live_server):
             except Unsatisfiable:
                 # negative mode of an operation without a parameter or body: nothing can be made invalid
                 assert mode == GenerationMode.NEGATIVE, operation.label
-    elapsed = time.monotonic() - started
     assert len(operations) >= 20
     assert not failures, "\n".join(failures[:8])
     # the run reached the API's logic, not only its 401/404/422 answers: the operations that need no
@@ -103,4 +103,3 @@ def test_default_checks_pass_on_a_live_server(tmp_path, live_server):
             "GET /api/v1/jobs", "GET /api/v1/schedules", "DELETE /api/v1/keys/{key_id}",
             "GET /api/v1/crossings/{crossing_id}", "GET /api/v1/crossings/{crossing_id}/wheels",
             "GET /api/v1/crossings/{crossing_id}/indicators"} <= succeeded, sorted(succeeded)
-    assert elapsed < TIME_BUDGET_S + 30
