@@ -63,6 +63,9 @@ def _in_order_of_appearance(ids: np.ndarray) -> list[int]:
 
 
 def _restore(channel: ChannelState, saved) -> None:
+    """Put the channel's rule-3 state back as ``saved`` (next free time in ns, block
+    count) and return None: the batched attempt is dropped, the caller goes message
+    by message."""
     channel.next_free_ns, channel.count = saved
     return None
 
