@@ -119,14 +119,15 @@ def test_sigkill_during_ingest_then_restart(tmp_path, database_url, monkeypatch)
     warm = write_recording(tmp_path / "warm.mcap", seed=1).read_bytes()
     target = write_recording(tmp_path / "target.mcap", start_ns=DAY0_NS + HOUR_NS, n_passages=2, seed=2).read_bytes()
     server = Server(env, log_path=tmp_path / "server.log").start()
+    validators = set(server.children())  # spawned at start; the job pool's worker comes with the first job
     stopped: list[int] = []
     try:
         with httpx.Client(base_url=server.url, headers=ADMIN, timeout=30) as client:
             assert client.post(f"{API}/crossings", json=crossing_body()).status_code == 201
             warm_answer = client.post(f"{API}/crossings/{CROSSING_ID}/recordings", content=warm).json()
             assert _wait(client, warm_answer["job_id"])["status"] == "done"
-            workers = [pid for pid in server.children()
-                       if b"resource_tracker" not in open(f"/proc/{pid}/cmdline", "rb").read()]
+            workers = [pid for pid in server.children() if pid not in validators
+                       and b"resource_tracker" not in open(f"/proc/{pid}/cmdline", "rb").read()]
             assert workers, "the pool has a worker process after the first job"
             for pid in workers:
                 os.kill(pid, signal.SIGSTOP)
