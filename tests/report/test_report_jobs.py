@@ -41,7 +41,8 @@ def _ingest(client, path: Path) -> str:
 
 
 def _no_assessing_here(client, monkeypatch) -> list[str]:
-    """Fail if the web process assesses; record the jobs handed to the executor instead of running them."""
+    """Fail if the web process assesses; record the assessment jobs handed to the executor instead of running
+    them (a job the runner finds still queued may be handed over again: the list holds each id once)."""
     import service.jobs.assessment
 
     def refuse(_payload):
@@ -56,7 +57,8 @@ def _no_assessing_here(client, monkeypatch) -> list[str]:
         with runtime.db.read_session() as session:
             kind = session.get(Job, job_id).kind
         if kind == "assessment":
-            submitted.append(job_id)
+            if job_id not in submitted:
+                submitted.append(job_id)
         else:
             run_for_real(job_id)
 

@@ -19,6 +19,10 @@ def client(tmp_path_factory):
 
     data = tmp_path_factory.mktemp("shm-data")
     url = os.environ.get("SHM_TEST_DATABASE_URL") or f"sqlite:///{data / 'shm.sqlite'}"
+    if url == os.environ.get("SHM_TEST_DATABASE_URL"):
+        from tests.service.conftest import reset_database
+
+        reset_database(url)  # other tests' keys and crossings: this module's admin key must be the bootstrap one
     settings = Settings(data_dir=data, database_url=url, admin_key=ADMIN, run_schedules=False, job_workers=1)
     with TestClient(create_app(settings)) as c:
         yield c
@@ -40,8 +44,9 @@ def test_stored_assessment_is_the_report_and_the_page(client, report_doc):
     from service.core.schedules import assessment_payload
 
     assert client.post("/api/v1/crossings", json=CROSSING, headers=_auth()).status_code in (200, 201)
-    # No recording yet: nothing to assess.
-    assert client.get("/api/v1/crossings/XO-TEST-1/report", headers=_auth()).status_code == 404
+    # No recording yet: nothing to assess; the report says so (the crossing exists, so its report does)
+    nothing = client.get("/api/v1/crossings/XO-TEST-1/report", headers=_auth())
+    assert nothing.status_code == 200 and nothing.json()["status"] == "no_recordings"
     runtime = client.app.state.runtime
     with runtime.db.session() as session:
         payload = assessment_payload(session=session, storage=runtime.storage,
