@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 from scipy.optimize import minimize
 
-from .change import WheelFeatures, change_edges, wheel_features
+from .change import SensorNoise, WheelFeatures, change_edges, wheel_features
 from .fitted import FittedParameter
 from .forward import DEFAULT, CalibratedCrossing, Period, simulate
 from .responses import ResponseSet
@@ -82,13 +82,14 @@ def shape_misfit(measured: WheelFeatures, simulated: WheelFeatures) -> dict:
 def calibrate(baseline: ResponseSet, base: CalibratedCrossing = DEFAULT, max_evaluations: int = 60) -> Calibration:
     """Fit CALIBRATED to ``baseline`` from a closed-form start (location shift and spread from the impacts)."""
     measured = wheel_features(baseline)
+    sensor_noise = SensorNoise.of(baseline)
     period = Period.of(baseline.speed_kmh, change_edges(baseline), baseline.direction, baseline.sensor_x_m)
     n_evaluations = 0
 
     def simulated(crossing):
         nonlocal n_evaluations
         n_evaluations += 1
-        return wheel_features(simulate(period.cases, crossing))
+        return wheel_features(simulate(period.cases, crossing), sensor_noise)
 
     # closed form: the shift moves the impacts, the spread scales their scatter (iterated once)
     start = base

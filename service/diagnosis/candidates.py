@@ -23,6 +23,9 @@ SLEEPER_SPACING_M = 0.6
 SLEEPER_REFERENCE_X_M = 0.30        # a sleeper at the accelerometer's clip (seed 000 section 4.1.1)
 # voided sleepers and softened pads matter near the crossing: three spacings either side of the sensor's
 SUPPORT_SEARCH_X_M = (-1.5, 2.7)
+# a void spreads over a run of sleepers as the ballast settles (seed 000 section 4.2.2: uneven settlement); the
+# search takes runs of one to four (up to 2.4 m), every one with each sleeper of the support range as its middle
+HANGING_SLEEPER_COUNTS = (1, 2, 3, 4)
 PAD_WINDOW_SLEEPERS = 3             # softened pads come in runs under a crossing (seed 002 section 4); three sleepers
 # an irregularity lies on the nose beyond the impact (before it the wheel runs on the wing rail), over a
 # nose's running length before it reaches full width
@@ -40,7 +43,7 @@ class Candidate:
     def alternatives(self, context: dict) -> list[dict]:
         """The discrete alternatives scanned before the continuous fit (e.g. which sleeper), as fixed parameters."""
         if self.mechanism == "hanging_sleeper":
-            return [{"sleeper_x_m": float(x)} for x in sleeper_positions()]
+            return [{"sleeper_x_m": float(x), "count": n} for n in HANGING_SLEEPER_COUNTS for x in sleeper_positions()]
         if self.mechanism == "rail_pad_degradation":
             half = (PAD_WINDOW_SLEEPERS / 2 - 0.4) * SLEEPER_SPACING_M
             return [{"x_m": (round(x - half, 3), round(x + half, 3))} for x in sleeper_positions()]
@@ -66,6 +69,14 @@ class Candidate:
     def effects(self, values: dict, fixed: dict) -> list[tuple[str, dict]]:
         return [(self.mechanism, {**fixed, **values})]
 
+    def reported(self, parameters: dict) -> dict:
+        """The effect's parameters as the report gives them: a run of voided sleepers also lists every sleeper
+        of the run (``sleepers_x_m``, diagnosis.md's vocabulary)."""
+        out = {k: (list(v) if isinstance(v, tuple) else v) for k, v in parameters.items()}
+        if self.mechanism == "hanging_sleeper" and parameters:
+            out["sleepers_x_m"] = [round(x, 3) for x in EFFECTS["hanging_sleeper"](**parameters).sleepers_x_m(SLEEPER_SPACING_M)]
+        return out
+
 
 def sleeper_positions() -> np.ndarray:
     k = np.arange(-10, 11)
@@ -76,7 +87,7 @@ def sleeper_positions() -> np.ndarray:
 CANDIDATES = {c.mechanism: c for c in (
     Candidate("rail_geometry_wear", (FittedParameter("nose_mm", (0.02, 4.0), "mm", log_scale=True),
                                      FittedParameter("wing_mm", (0.02, 4.0), "mm", log_scale=True)), 2),
-    Candidate("hanging_sleeper", (FittedParameter("gap_mm", (0.05, 6.0), "mm", log_scale=True),), 2),
+    Candidate("hanging_sleeper", (FittedParameter("gap_mm", (0.05, 6.0), "mm", log_scale=True),), 3),
     Candidate("rail_pad_degradation", (FittedParameter("stiffness_ratio", (0.04, 1.8), "1", log_scale=True),), 2),
     Candidate("wheelset_flexibility", (FittedParameter("frequency_hz", (45.0, 350.0), "Hz", log_scale=True),), 1),
     Candidate("surface_irregularity", (FittedParameter("wavelength_m", (0.02, 1.0), "m", log_scale=True),

@@ -58,17 +58,45 @@ class WheelFeatures:
                              self.impact_x_mm[index], self.speed_kmh[index])
 
 
-def wheel_features(responses: ResponseSet) -> WheelFeatures:
-    """The features of every wheel of ``responses`` (cut to WINDOW_S)."""
+def _slice_power(histories_g: np.ndarray, sample_rate_hz: float) -> np.ndarray:
+    """Mean square of each ENVELOPE_SLICE_S slice, g^2: (n, n_slices)."""
+    slice_n = int(round(ENVELOPE_SLICE_S * sample_rate_hz))
+    n_slices = histories_g.shape[1] // slice_n
+    return (histories_g[:, :n_slices * slice_n].reshape(histories_g.shape[0], n_slices, slice_n) ** 2).mean(axis=-1)
+
+
+@dataclass(frozen=True)
+class SensorNoise:
+    """What the sensor records with no wheel near (its noise and hum) in the features' terms, g^2: the wavelet
+    power at FREQUENCIES_HZ and the mean square of a slice. A model's response plus this is what the sensor
+    would have recorded (uncorrelated powers add), so the quiet slices late in the window and the weak bands
+    compare like with like instead of a noise-free simulation against a noisy recording."""
+
+    gws_power_g2: np.ndarray
+    slice_power_g2: float
+
+    @classmethod
+    def of(cls, responses: ResponseSet) -> "SensorNoise | None":
+        """From ``responses.quiet_g`` cut to WINDOW_S's length; None when the period holds no quiet window."""
+        r = responses.window(WINDOW_S)
+        if r.quiet_g is None:
+            return None
+        power = wavelet_power(r.quiet_g, r.sample_rate_hz, FREQUENCIES_HZ).mean(axis=-1).mean(axis=0)
+        return cls(power, float(_slice_power(r.quiet_g, r.sample_rate_hz).mean()))
+
+
+def wheel_features(responses: ResponseSet, sensor_noise: SensorNoise | None = None) -> WheelFeatures:
+    """The features of every wheel of ``responses`` (cut to WINDOW_S); ``sensor_noise`` is added to the powers
+    of a simulated set (a measured one holds its own)."""
     r = responses.window(WINDOW_S)
-    power = wavelet_power(r.histories_g, r.sample_rate_hz, FREQUENCIES_HZ)
-    gws_db = 10 * np.log10(power.mean(axis=-1) + 1e-12)
-    slice_n = int(round(ENVELOPE_SLICE_S * r.sample_rate_hz))
-    n_slices = r.histories_g.shape[1] // slice_n
-    slices = r.histories_g[:, :n_slices * slice_n].reshape(r.n_wheels, n_slices, slice_n)
-    envelope_db = 10 * np.log10((slices ** 2).mean(axis=-1) + 1e-12)
-    return WheelFeatures(gws_db, envelope_db, 20 * np.log10(np.maximum(r.impact_g, 1e-6)),
-                         1000 * r.impact_x_m, np.asarray(r.speed_kmh, float))
+    power = wavelet_power(r.histories_g, r.sample_rate_hz, FREQUENCIES_HZ).mean(axis=-1)
+    slice_power = _slice_power(r.histories_g, r.sample_rate_hz)
+    if sensor_noise is not None:
+        power = power + sensor_noise.gws_power_g2
+        slice_power = slice_power + sensor_noise.slice_power_g2
+    return WheelFeatures(10 * np.log10(power + 1e-12), 10 * np.log10(slice_power + 1e-12),
+                         20 * np.log10(np.maximum(r.impact_g, 1e-6)), 1000 * r.impact_x_m,
+                         np.asarray(r.speed_kmh, float))
 
 
 GROUP_NAMES = ("gws", "envelope", "impact", "location")

@@ -23,8 +23,8 @@ from typing import Callable
 import numpy as np
 
 from .calibrate import calibrate
-from .candidates import MECHANISMS
-from .change import (FREQUENCIES_HZ, METRIC_NAME, WINDOW_S, Change, change_edges, noise_floor,
+from .candidates import CANDIDATES, MECHANISMS
+from .change import (FREQUENCIES_HZ, METRIC_NAME, WINDOW_S, Change, SensorNoise, change_edges, noise_floor,
                      wheel_features)
 from .exceptions import DiagnosisInputError
 from .fitting import Decision, Problem, decide, fit_one
@@ -109,12 +109,14 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     calibration = calibrate(baseline, max_evaluations=calibration_evaluations)
     crossing = calibration.crossing
     base_period = Period.of(baseline.speed_kmh, change_edges(baseline), baseline.direction, baseline.sensor_x_m)
-    simulated_baseline = wheel_features(simulate(base_period.cases, crossing))
+    # each period's simulation carries that period's own sensor noise, so a noisier sensor is no damage
+    simulated_baseline = wheel_features(simulate(base_period.cases, crossing), SensorNoise.of(baseline))
     crossing_under_test = replace(crossing, profiles_json=_profiles_text(profiles))
     test_period = Period.of(under_test.speed_kmh, edges, under_test.direction, under_test.sensor_x_m)
     context = {"impact_x_m": float(np.median(baseline.impact_x_m)), "lateral_std_mm": crossing.lateral_std_mm,
                "wavelength_m": (screening["surface_irregularity"].get("peaks") or [{}])[0].get("wavelength_m")}
-    problem = Problem.build(measured, simulated_baseline, test_period, crossing_under_test, floor, context)
+    problem = Problem.build(measured, simulated_baseline, test_period, crossing_under_test, floor, context,
+                            SensorNoise.of(under_test))
     parts_before = problem.parts()
     fit_before = parts_before["total"]
 
@@ -144,7 +146,7 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
         "crossing_id": crossing_id or under_test.crossing_id,
         "mismatch": mismatch(measured, baseline, under_test),
         "mechanism": decision.mechanism,
-        "parameters": {k: (list(v) if isinstance(v, tuple) else v) for k, v in parameters.items()},
+        "parameters": CANDIDATES[decision.mechanism].reported(parameters) if parameters else {},
         "precision": decision.accepted.precision if decision.accepted is not None else {},
         "ranking": [f.ranking_entry(floor) for f in ranked],
         "fit": {"metric": METRIC_NAME, "before": _r(fit_before), "after": _r(fit_after), "noise_floor": _r(floor),

@@ -14,7 +14,7 @@ import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
 from .candidates import CANDIDATES
-from .change import Change, WheelFeatures, misfit_parts, paired_standard_errors, wheel_features
+from .change import Change, SensorNoise, WheelFeatures, misfit_parts, paired_standard_errors, wheel_features
 from .forward import CalibratedCrossing, Period, simulate
 
 # the significance rule (decide)
@@ -22,6 +22,10 @@ MIN_CHANGE_FLOORS = 3.0          # the measured change must exceed sampling: fit
 MIN_IMPROVEMENT_FLOORS = 3.0     # the effect must earn its place: before - after >= 3 noise floors
 MAX_AFTER_OVER_BEFORE = 0.5      # and explain at least half of the change
 MIN_MARGIN_FLOORS = 3.0          # another mechanism within 3 noise floors of the best: ambiguous, none named
+# the levels (unit coordinates of the range, its own scale) at which discrete alternatives are scanned: the
+# middles of its thirds, fixed by the range, never by an answer
+SCAN_LEVELS_U = (1 / 6, 1 / 2, 5 / 6)
+SHORTLIST = 3                    # discrete choices reported with each candidate
 PRECISION_STEP_U = 0.04          # step (unit coordinates) of the curvature behind each parameter's precision
 
 
@@ -38,22 +42,24 @@ class Problem:
     # the model's change without any effect; its standard errors are every simulated change's: a candidate
     # must not widen its own tolerance by scattering its wheels
     no_effect: Change
+    # the period under test's sensor noise, added to every simulation of it (change.SensorNoise)
+    sensor_noise: SensorNoise | None = None
     n_evaluations: int = 1
 
     @classmethod
     def build(cls, measured: Change, simulated_baseline: WheelFeatures, period: Period, crossing: CalibratedCrossing,
-              noise_floor: float, context: dict) -> "Problem":
+              noise_floor: float, context: dict, sensor_noise: SensorNoise | None = None) -> "Problem":
         """The problem with its no-effect change simulated (one evaluation)."""
-        simulated = wheel_features(simulate(period.cases, crossing))
+        simulated = wheel_features(simulate(period.cases, crossing), sensor_noise)
         no_effect = Change.between(simulated_baseline, simulated, measured.edges)
         no_effect.se = paired_standard_errors(simulated_baseline, simulated, measured.edges, period.wheels_per_group)
-        return cls(measured, simulated_baseline, period, crossing, noise_floor, context, no_effect)
+        return cls(measured, simulated_baseline, period, crossing, noise_floor, context, no_effect, sensor_noise)
 
     def simulated_change(self, effects=()) -> Change:
         if not effects:
             return self.no_effect
         self.n_evaluations += 1
-        simulated = wheel_features(simulate(self.period.cases, self.crossing, effects))
+        simulated = wheel_features(simulate(self.period.cases, self.crossing, effects), self.sensor_noise)
         change = Change.between(self.simulated_baseline, simulated, self.measured.edges)
         change.se = self.no_effect.se
         return change
@@ -73,6 +79,9 @@ class CandidateFit:
     n_parameters: int
     n_evaluations: int
     effects: list = field(default_factory=list)
+    # the best discrete choices of the scan (which sleepers, which pads) with their misfits: where a mirrored
+    # choice comes close, the engineer inspects both
+    alternatives: list = field(default_factory=list)
 
     def score(self, noise_floor: float) -> float:
         """The raw misfit plus one noise floor per parameter (a parameter must earn its place)."""
@@ -81,7 +90,8 @@ class CandidateFit:
     def ranking_entry(self, noise_floor: float) -> dict:
         return {"mechanism": self.mechanism, "fit_after": round(self.fit_after, 4),
                 "score": round(self.score(noise_floor), 4), "parameters": _rounded(self.parameters),
-                "precision": _rounded(self.precision), "n_evaluations": self.n_evaluations}
+                "precision": _rounded(self.precision), "n_evaluations": self.n_evaluations,
+                **({"alternatives": self.alternatives} if self.alternatives else {})}
 
 
 def _rounded(d: dict) -> dict:
@@ -106,15 +116,30 @@ def fit_candidate(mechanism: str, problem: Problem, max_evaluations: int = 40) -
     if mechanism == "surface_irregularity":
         middle[0] = bounds[0].to_unit(context["wavelength_m"]) if context.get("wavelength_m") else 0.5
     alternatives = candidate.alternatives(context)
-    scored = sorted(((total(middle, fixed), i) for i, fixed in enumerate(alternatives)))
+    if len(alternatives) > 1 and len(bounds) == 1:
+        # one value cannot judge alternatives whose effect sets in at different sizes (a run of voided sleepers
+        # at a small gap against one sleeper at a large one): each is scored at the best of three levels
+        scored = []
+        for i, fixed in enumerate(alternatives):
+            value, level = min((total([u], fixed), u) for u in SCAN_LEVELS_U)
+            scored.append((value, i, level))
+        scored.sort()
+    else:
+        scored = [(total(middle, fixed), i, None) for i, fixed in enumerate(alternatives)]
+        scored.sort(key=lambda t: t[:2])
     # the two best alternatives are fitted in full: the scan at one value can misjudge a close pair
     best = None
-    for _, i in scored[:2]:
+    for scan_value, i, level in scored[:2]:
         fixed = alternatives[i]
         if len(bounds) == 1:
-            r = minimize_scalar(lambda x: total([x], fixed), bounds=(0.0, 1.0), method="bounded",
+            # the misfit of a non-linear effect is not unimodal over its whole range: search the levels'
+            # neighbourhood of the best scanned level, and never end worse than the scan itself
+            lo, hi = (0.0, 1.0) if level is None else (max(level - 1 / 3, 0.0), min(level + 1 / 3, 1.0))
+            r = minimize_scalar(lambda x: total([x], fixed), bounds=(lo, hi), method="bounded",
                                 options={"xatol": 0.005, "maxiter": max_evaluations // 2})
             u, value = np.array([r.x]), float(r.fun)
+            if level is not None and scan_value < value:
+                u, value = np.array([level]), float(scan_value)
         else:
             r = minimize(lambda x: total(x, fixed), middle, method="Powell", bounds=[(0.0, 1.0)] * len(bounds),
                          options={"maxfev": max_evaluations, "xtol": 0.005, "ftol": 1e-4})
@@ -140,8 +165,10 @@ def fit_candidate(mechanism: str, problem: Problem, max_evaluations: int = 40) -
             precision[p.name] = float("nan")
     effects = candidate.effects(values, fixed)
     parts = problem.parts(effects)
+    shortlist = [{"parameters": _rounded(alternatives[i]), "scan_misfit": round(float(v), 4)}
+                 for v, i, _ in scored[:SHORTLIST]] if len(alternatives) > 1 else []
     return CandidateFit(mechanism, float(parts["total"]), parts, dict(effects[0][1]), values, precision,
-                        candidate.n_parameters, problem.n_evaluations - start_evaluations, effects)
+                        candidate.n_parameters, problem.n_evaluations - start_evaluations, effects, shortlist)
 
 
 def fit_one(job) -> CandidateFit:

@@ -43,6 +43,30 @@ def _acceleration_segments(path, installation) -> list[tuple[int, np.ndarray]]:
     return [(start, np.concatenate(parts)) for start, parts in segments]
 
 
+# a quiet window ends this long before a train's first wheel or starts this long after its last: at 140 km/h
+# the axle is then 15 m away, beyond the few metres over which the rail's bending wave reaches the sensor
+QUIET_MARGIN_S = 0.4
+
+
+def quiet_windows(segments, wheel_times_ns, rate_hz: float, length: int) -> np.ndarray:
+    """Non-overlapping windows of ``length`` samples, g, of the sensor with no wheel within QUIET_MARGIN_S:
+    before the first wheel and after the last (a recording is one passage with a second of margin)."""
+    if not wheel_times_ns:
+        return np.zeros((0, length))
+    first_ns, last_ns = min(wheel_times_ns), max(wheel_times_ns)
+    margin_ns = QUIET_MARGIN_S * 1e9
+    windows = []
+    for start_ns, z in segments:
+        t_ns = start_ns + np.arange(z.size) * 1e9 / rate_hz
+        quiet = (t_ns < first_ns - margin_ns) | (t_ns > last_ns + margin_ns)
+        # runs of quiet samples, cut into whole windows
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], quiet.astype(int), [0]])))
+        for a, b in zip(edges[0::2], edges[1::2]):
+            for k in range(a, b - length + 1, length):
+                windows.append(z[k:k + length] / G)
+    return np.array(windows) if windows else np.zeros((0, length))
+
+
 def responses_by_direction(path, window_s=WINDOW_S) -> dict[str, ResponseSet]:
     """The regular, unclipped wheels of one recording, one response set per direction of travel."""
     result = process_file(path)
@@ -65,12 +89,14 @@ def responses_by_direction(path, window_s=WINDOW_S) -> dict[str, ResponseSet]:
                     vs.append(wheel.speed_kmh)
                     directions.append(wheel.direction)
                     break
+    every_wheel_ns = [w.time_ns for p in result.passages for w in p.wheels if w.time_ns is not None]
+    quiet = quiet_windows(segments, every_wheel_ns, rate, pre + post)
     sets = {}
     for direction in sorted(set(directions)):
         keep = [i for i, d in enumerate(directions) if d == direction]
         sets[direction] = ResponseSet(np.array(rows)[keep], np.array(xs)[keep], np.array(gs)[keep],
                                       np.array(vs)[keep], rate, pre, direction, installation.crossing_id,
-                                      float(installation.accelerometer_x_m))
+                                      float(installation.accelerometer_x_m), quiet_g=quiet)
     return sets
 
 
@@ -127,7 +153,7 @@ def load_by_direction(files, label: str, window_s=WINDOW_S) -> dict[str, Respons
         common_len = min(s.histories_g.shape[1] - s.pre_impact_samples for s in same)
         trimmed = [ResponseSet(s.histories_g[:, s.pre_impact_samples - common_pre:s.pre_impact_samples + common_len],
                                s.impact_x_m, s.impact_g, s.speed_kmh, s.sample_rate_hz, common_pre, s.direction,
-                               s.crossing_id, s.sensor_x_m)
+                               s.crossing_id, s.sensor_x_m, quiet_g=s.quiet_g)
                    for s in same]
         by_direction[direction] = ResponseSet.concatenate(trimmed)
     return by_direction

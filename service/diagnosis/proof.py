@@ -30,6 +30,16 @@ OTHER_TRACK = replace(
         "track": {"pad_damping_Ns_per_m": 61e3, "ballast_damping_Ns_per_m": 58e3}}),
 )
 
+# a crossing that differs from the diagnosis' defaults only in what it calibrates (track stiffnesses, contact,
+# crossing mass, the as-built shift, the lateral spread): the regression cases of the effects, where a failure
+# is the pipeline's and not the calibration's reach (the vehicle and damping of OTHER_TRACK are out of it)
+CALIBRATABLE_TRACK = replace(
+    DEFAULT, ballast_stiffness_N_per_m=58e6, pad_stiffness_N_per_m=0.78e9, hertz_factor=0.91,
+    crossing_mass_kg_per_m=158.0, geometry_shift_m=0.009, lateral_mean_mm=0.6, lateral_std_mm=2.7,
+)
+
+QUIET_WINDOWS = 16
+
 
 def simulate_period(effects=(), n_wheels: int = 60, speed_kmh=(120.0, 150.0), seed: int = 0, noise_g: float = 1.5,
                     crossing=OTHER_TRACK, direction: str = "facing", crossing_id: str = "XO-PROOF",
@@ -43,5 +53,7 @@ def simulate_period(effects=(), n_wheels: int = 60, speed_kmh=(120.0, 150.0), se
     histories = out.histories_g + noise_g * rng.standard_normal(out.histories_g.shape)
     impact_x = out.impact_x_m + rng.normal(0.0, 0.002, n_wheels)   # inductive-sensor timing scatter
     impact_g = np.abs(histories[:, out.pre_impact_samples])
+    # what the sensor records between trains: the same noise with no wheel near
+    quiet = noise_g * rng.standard_normal((QUIET_WINDOWS, histories.shape[1]))
     return ResponseSet(histories, impact_x, impact_g, out.speed_kmh, out.sample_rate_hz, out.pre_impact_samples,
-                       direction, crossing_id, sensor_x_m, np.arange(n_wheels) // 12)
+                       direction, crossing_id, sensor_x_m, np.arange(n_wheels) // 12, quiet)

@@ -26,6 +26,9 @@ class ResponseSet:
     crossing_id: str = ""
     sensor_x_m: float = 0.30      # the accelerometer's position on the crossing (docs/spec/recording-format.md accelerometer_x_m)
     file_index: np.ndarray | None = None   # which recording each wheel came from (the split of the noise floor)
+    # windows of the sensor with no wheel near (n, samples), g: its own noise and hum, which a model adds to what
+    # it simulates before comparing (change.SensorNoise); None when the recordings hold no quiet stretch
+    quiet_g: np.ndarray | None = None
 
     def __post_init__(self):
         self.histories_g = np.atleast_2d(np.asarray(self.histories_g, float))
@@ -35,6 +38,10 @@ class ResponseSet:
         n = self.histories_g.shape[0]
         if self.file_index is not None:
             self.file_index = np.asarray(self.file_index, int)
+        if self.quiet_g is not None:
+            self.quiet_g = np.atleast_2d(np.asarray(self.quiet_g, float))
+            if self.quiet_g.size == 0:
+                self.quiet_g = None
         if not (self.impact_x_m.size == self.impact_g.size == self.speed_kmh.size == n):
             raise ValueError("histories_g, impact_x_m, impact_g and speed_kmh must have one entry per wheel")
 
@@ -50,7 +57,7 @@ class ResponseSet:
         index = np.asarray(index)
         return ResponseSet(self.histories_g[index], self.impact_x_m[index], self.impact_g[index], self.speed_kmh[index],
                            self.sample_rate_hz, self.pre_impact_samples, self.direction, self.crossing_id,
-                           self.sensor_x_m, None if self.file_index is None else self.file_index[index])
+                           self.sensor_x_m, None if self.file_index is None else self.file_index[index], self.quiet_g)
 
     def window(self, window_s: tuple) -> "ResponseSet":
         """The same wheels cut to ``window_s`` (s after impact); raises if the histories are shorter."""
@@ -60,16 +67,19 @@ class ResponseSet:
         if start < 0 or self.pre_impact_samples + post > self.histories_g.shape[1]:
             raise ValueError(f"aligned histories cover {self.time_s()[0]:.4f}..{self.time_s()[-1]:.4f} s, "
                              f"the diagnosis needs {window_s[0]}..{window_s[1]} s")
+        length = pre + post
+        quiet = self.quiet_g[:, :length] if self.quiet_g is not None and self.quiet_g.shape[1] >= length else None
         return ResponseSet(self.histories_g[:, start:self.pre_impact_samples + post], self.impact_x_m, self.impact_g,
                            self.speed_kmh, self.sample_rate_hz, pre, self.direction, self.crossing_id, self.sensor_x_m,
-                           self.file_index)
+                           self.file_index, quiet)
 
     def save_npz(self, path) -> None:
         np.savez_compressed(path, histories_g=self.histories_g, impact_x_m=self.impact_x_m, impact_g=self.impact_g,
                             speed_kmh=self.speed_kmh, sample_rate_hz=self.sample_rate_hz,
                             pre_impact_samples=self.pre_impact_samples, direction=self.direction,
                             crossing_id=self.crossing_id, sensor_x_m=self.sensor_x_m,
-                            file_index=self.file_index if self.file_index is not None else np.zeros(self.n_wheels, int))
+                            file_index=self.file_index if self.file_index is not None else np.zeros(self.n_wheels, int),
+                            quiet_g=self.quiet_g if self.quiet_g is not None else np.zeros((0, 0)))
 
     @classmethod
     def load_npz(cls, path) -> "ResponseSet":
@@ -77,8 +87,10 @@ class ResponseSet:
             # sets saved before the sensor's position was kept are of the default installation's 0.30 m
             sensor_x_m = float(d["sensor_x_m"]) if "sensor_x_m" in d.files else 0.30
             file_index = d["file_index"] if "file_index" in d.files else None
+            quiet = d["quiet_g"] if "quiet_g" in d.files else None
             return cls(d["histories_g"], d["impact_x_m"], d["impact_g"], d["speed_kmh"], float(d["sample_rate_hz"]),
-                       int(d["pre_impact_samples"]), str(d["direction"]), str(d["crossing_id"]), sensor_x_m, file_index)
+                       int(d["pre_impact_samples"]), str(d["direction"]), str(d["crossing_id"]), sensor_x_m, file_index,
+                       quiet)
 
     @classmethod
     def concatenate(cls, sets: list["ResponseSet"]) -> "ResponseSet":
@@ -95,10 +107,14 @@ class ResponseSet:
             own = s.file_index if s.file_index is not None else np.zeros(s.n_wheels, int)
             file_index.append(own + offset)
             offset += int(own.max()) + 1 if own.size else 1
+        quiet = [s.quiet_g for s in sets if s.quiet_g is not None]
+        if quiet:
+            length = min(q.shape[1] for q in quiet)
+            quiet = np.concatenate([q[:, :length] for q in quiet])
         return cls(np.concatenate([s.histories_g for s in sets]), np.concatenate([s.impact_x_m for s in sets]),
                    np.concatenate([s.impact_g for s in sets]), np.concatenate([s.speed_kmh for s in sets]),
                    first.sample_rate_hz, first.pre_impact_samples, first.direction, first.crossing_id, first.sensor_x_m,
-                   np.concatenate(file_index))
+                   np.concatenate(file_index), quiet if len(quiet) else None)
 
 
 def speed_bin_edges(speed_kmh: np.ndarray, max_bins: int = 3, min_wheels_per_bin: int = 8, min_relative_spread: float = 0.08) -> np.ndarray:

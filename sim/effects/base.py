@@ -22,7 +22,8 @@ from sim.exceptions import ParameterError
 
 @dataclass(frozen=True)
 class ParameterSpec:
-    """One named parameter: ``kind`` is ``float`` (a number) or ``range`` (two numbers, lo <= hi)."""
+    """One named parameter: ``kind`` is ``float`` (a number), ``int`` (a whole number), ``range`` (two numbers,
+    lo <= hi) or ``str`` (a path or a document)."""
 
     name: str
     default: Any
@@ -45,6 +46,14 @@ class ParameterSpec:
             if a < lo or b > hi:
                 raise ParameterError(f"{effect_id}: {self.name} {a}:{b} outside [{lo}, {hi}] {self.unit}")
             return (a, b)
+        if self.kind == "int":
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                raise ParameterError(f"{effect_id}: {self.name} must be a whole number ({self.unit}), got {value!r}") from None
+            if not v.is_integer() or v < lo or v > hi:
+                raise ParameterError(f"{effect_id}: {self.name}={value!r} must be a whole number in [{lo}, {hi}] {self.unit}")
+            return int(v)
         if self.kind == "str":
             if value is not None and not isinstance(value, (str, dict)):
                 raise ParameterError(f"{effect_id}: {self.name} must be a path or a document")

@@ -5,17 +5,33 @@ from __future__ import annotations
 from sim.effects.base import Effect, ModelSpec, ParameterSpec
 
 
+DEFAULT_SLEEPER_SPACING_M = 0.6   # the rail-beam sets' spacing, for a parameter set that does not give one
+
+
 class HangingSleeper(Effect):
     id = "hanging_sleeper"
-    description = ("voided sleeper: ballast settlement leaves a gap under the sleeper nearest sleeper_x_m; "
-                   "no ballast support until the sleeper has moved down by gap_mm (non-linear)")
+    description = ("voided sleeper(s): ballast settlement leaves a gap under `count` consecutive sleepers "
+                   "centred on the one nearest sleeper_x_m; no ballast support until a sleeper has moved down "
+                   "by gap_mm (non-linear)")
     PARAMETERS = (
-        ParameterSpec("sleeper_x_m", 0.30, (-3.5, 3.5), "m", "position of the voided sleeper (nearest sleeper is used)"),
+        ParameterSpec("sleeper_x_m", 0.30, (-3.5, 3.5), "m",
+                      "position of the (middle) voided sleeper (nearest sleeper is used)"),
         ParameterSpec("gap_mm", 1.0, (0.0, 10.0), "mm", "gap between sleeper and ballast at rest"),
+        # settlement is seldom confined to one sleeper: a void under a crossing spreads over a run of them
+        ParameterSpec("count", 1, (1, 7), "sleepers",
+                      "consecutive voided sleepers; an even count puts the extra one on the +x side", kind="int"),
     )
 
+    def sleepers_x_m(self, spacing_m: float = DEFAULT_SLEEPER_SPACING_M) -> list[float]:
+        """Positions asked for, m (the model snaps each to its nearest sleeper)."""
+        count = int(self.params["count"])
+        offsets = range(-((count - 1) // 2), count // 2 + 1)
+        return [self.params["sleeper_x_m"] + k * spacing_m for k in offsets]
+
     def apply(self, model: ModelSpec) -> None:
-        model.hanging_sleepers.append((self.params["sleeper_x_m"], self.params["gap_mm"] * 1e-3))
+        spacing = float(model.parameters.get("track", {}).get("sleeper_spacing_m", DEFAULT_SLEEPER_SPACING_M))
+        for x_m in self.sleepers_x_m(spacing):
+            model.hanging_sleepers.append((x_m, self.params["gap_mm"] * 1e-3))
 
 
 class RailPadDegradation(Effect):

@@ -49,6 +49,8 @@ def test_registry_has_the_seven_mechanisms_with_parameter_specs():
 
 @pytest.mark.parametrize("effect_id, params, match", [
     ("hanging_sleeper", {"gap_mm": 11}, "outside"),
+    ("hanging_sleeper", {"count": 2.5}, "whole number"),
+    ("hanging_sleeper", {"count": 0}, "whole number"),
     ("rail_pad_degradation", {"x_m": (0.5, 0.1)}, "lo <= hi"),
     ("wheelset_flexibility", {"frequency": 100}, "unknown parameter"),
     ("contact_plasticity", {"stiffness_factor": "soft"}, "must be a number"),
@@ -70,6 +72,16 @@ def test_hanging_sleeper_gap_zero_is_the_designed_track_and_a_gap_softens_it(des
     # the gap closes under load only if it is small enough: 3 mm never closes, so it sags more than 1 mm
     wide = run(("hanging_sleeper", {"sleeper_x_m": 0.3, "gap_mm": 3.0}))
     assert wide.sensor_displacement_m.min() < open_.sensor_displacement_m.min()
+
+
+def test_a_run_of_voided_sleepers_is_centred_and_sags_more_than_one():
+    """``count`` consecutive sleepers, the extra one of an even run on the +x side; a run of three voided
+    sleepers under the sensor's leaves the rail less support than the middle one alone."""
+    assert make_effect("hanging_sleeper", sleeper_x_m=0.9, count=3).sleepers_x_m(0.6) == pytest.approx([0.3, 0.9, 1.5])
+    assert make_effect("hanging_sleeper", sleeper_x_m=0.9, count=2).sleepers_x_m(0.6) == pytest.approx([0.9, 1.5])
+    one = run(("hanging_sleeper", {"sleeper_x_m": 0.3, "gap_mm": 1.0}))
+    three = run(("hanging_sleeper", {"sleeper_x_m": 0.3, "gap_mm": 1.0, "count": 3}))
+    assert three.sensor_displacement_m.min() < one.sensor_displacement_m.min() - 0.1e-3
 
 
 def test_rail_pad_degradation_increases_rail_deflection_at_the_sensor(steep, steep_doc):
