@@ -201,7 +201,8 @@ class SimulationRequest(BaseModel):
     lateral_mm: float = Field(default=0.0, ge=-100, le=100)
     effect: list[Annotated[str, Field(max_length=512, json_schema_extra={"pattern": _EFFECT.pattern})]] = Field(
         default_factory=list, max_length=32, description="as --effect ID:key=value,... (repeatable)")
-    wheels: int = Field(default=1, ge=1, le=10_000)
+    # service.core.jobs.MAX_SIMULATION_WHEELS: one simulation job's Monte Carlo (a test keeps them equal)
+    wheels: int = Field(default=1, ge=1, le=1000)
 
     _finite_values = field_validator("speed_kmh", "lateral_mm")(_finite)
 
@@ -435,7 +436,7 @@ class SchedulePage(BaseModel):
 class ReportPending(_Open):
     """``GET /crossings/{id}/report`` without a current report: why (``detail``), and what exists."""
 
-    status: Literal["computing", "insufficient_data", "failed"]
+    status: Literal["computing", "insufficient_data", "failed", "no_recordings"]
     crossing_id: str
     detail: str
     job_id: str | None = Field(default=None, description="computing: the queued or running assessment job; "

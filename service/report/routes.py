@@ -78,21 +78,18 @@ def _pending_detail(state: dict) -> str:
                                      "description": "seconds", "schema": {"type": "integer"}}},
                                  "description": "being computed: an assessment job is queued or running (job_id, "
                                                 "at Location)"},
-                           404: {"description": "no such crossing, or no ingested recording yet"}})
+                           404: {"description": "no such crossing"}})
 def get_report(crossing_id: CrossingId, runtime: RuntimeDep, _caller: ViewerDep) -> Any:
     """Condition stage, trend, damage sources with evidence, measured and simulated indicators, latest diagnosis.
 
     ``status`` says where the report stands: ``done`` (the report), ``computing`` (202, ``job_id``;
-    ``Retry-After``), ``insufficient_data`` or ``failed`` (200, what exists: recordings, wheels,
-    ``needed_wheels``, ``regular_wheels``, indicators, and ``detail``).
+    ``Retry-After``), ``insufficient_data``, ``failed`` or ``no_recordings`` (200, what exists: recordings,
+    wheels, ``needed_wheels``, ``regular_wheels``, indicators, and ``detail``). A registered crossing always
+    has a report resource; only an unknown crossing is 404.
     """
-    from service.exceptions import NotFound
-
     state = crossing_report(runtime, crossing_id)
     if state["status"] == "done":
         return state
-    if state["status"] == "no_recordings":
-        raise NotFound(f"crossing {crossing_id!r} has no ingested recording to assess yet")
     body = dict(state, detail=_pending_detail(state))
     if state["status"] == "computing":
         headers = {"Retry-After": str(RETRY_AFTER_S), "Location": f"{API_PREFIX}/jobs/{state['job_id']}"}

@@ -193,3 +193,10 @@ def test_docs_are_served_by_the_service(client):
     assert redoc.status_code == 200 and "cdn" not in redoc.text.lower()
     source = redoc.text.split("redoc.standalone.js")[0].rsplit('"', 1)[1] + "redoc.standalone.js"
     assert len(client.get(source).content) > 100_000
+
+
+def test_the_simulation_body_allows_what_a_simulation_job_takes():
+    from service.core.jobs import MAX_SIMULATION_WHEELS
+    from service.schemas import SimulationRequest
+
+    assert SimulationRequest.model_json_schema()["properties"]["wheels"]["maximum"] == MAX_SIMULATION_WHEELS

@@ -68,8 +68,8 @@ def test_default_checks_pass_on_a_live_server(tmp_path, live_server):
     for operation in operations:
         operation_started = time.monotonic()
         runs = [(GenerationMode.POSITIVE, None), (GenerationMode.NEGATIVE, None)]
-        if "{crossing_id}" in operation.path:  # once more on the seeded crossing, to reach past its 404
-            runs.append((GenerationMode.POSITIVE, {"crossing_id": CROSSING_ID}))
+        if "{crossing_id}" in operation.path:  # first on the seeded crossing, to reach past its 404
+            runs.insert(0, (GenerationMode.POSITIVE, {"crossing_id": CROSSING_ID}))
         if operation.label == "DELETE /api/v1/keys/{key_id}":
             runs[0] = (GenerationMode.POSITIVE, {"key_id": throwaway_key_id})
         for run_index, (mode, fixed) in enumerate(runs):
