@@ -155,7 +155,8 @@ def crossing_wheels(
 
 
 @router.post("/crossings/{crossing_id}/simulations", status_code=status.HTTP_202_ACCEPTED, response_model=JobCreated,
-             responses={202: {"description": "queued; the job is at Location", "headers": LOCATION}})
+             responses={202: {"description": "queued; the job is at Location", "headers": LOCATION},
+                        429: {"description": "SHM_MAX_QUEUED_JOBS jobs are queued; try again after Retry-After seconds"}})
 def start_simulation(crossing_id: CrossingId, body: SimulationRequest, runtime: RuntimeDep, session: SessionDep,
                      response: Response, _: EngineerDep) -> JobCreated:
     crossing = crossings.get_crossing(session=session, crossing_id=crossing_id)
@@ -170,7 +171,8 @@ def start_simulation(crossing_id: CrossingId, body: SimulationRequest, runtime: 
 
 
 @router.post("/crossings/{crossing_id}/diagnoses", status_code=status.HTTP_202_ACCEPTED, response_model=JobCreated,
-             responses={202: {"description": "queued; the job is at Location", "headers": LOCATION}})
+             responses={202: {"description": "queued; the job is at Location", "headers": LOCATION},
+                        429: {"description": "SHM_MAX_QUEUED_JOBS jobs are queued; try again after Retry-After seconds"}})
 def start_diagnosis(crossing_id: CrossingId, body: DiagnosisRequest, runtime: RuntimeDep, session: SessionDep,
                     response: Response, _: EngineerDep) -> JobCreated:
     crossing = crossings.get_crossing(session=session, crossing_id=crossing_id)

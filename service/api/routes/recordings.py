@@ -31,7 +31,8 @@ _MCAP_BODY = {"requestBody": {"required": True, "content": {"application/octet-s
                409: {"description": "register=true, and another upload registered the crossing meanwhile with "
                                     "other installation metadata"},
                413: {"description": "larger than SHM_MAX_UPLOAD_BYTES"},
-               422: {"description": "the recording breaks a rule (named in detail and rule)"}},
+               422: {"description": "the recording breaks a rule (named in detail and rule)"},
+               429: {"description": "SHM_MAX_QUEUED_JOBS jobs are queued; try again after Retry-After seconds"}},
 )
 async def upload_recording(
     crossing_id: CrossingId, request: Request, response: Response, runtime: RuntimeDep, _: EngineerDep,
