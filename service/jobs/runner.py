@@ -142,7 +142,7 @@ class JobRunner:
         try:
             if self._closed:
                 return  # shutting down: the job stays "running" and is retried at the next start
-            retry = again = False
+            again = False
             with self._db.session() as session:
                 job = session.get(Job, job_id, with_for_update=True)
                 if job is None or job.status != "running" or job.attempts != attempt:
@@ -170,7 +170,8 @@ class JobRunner:
                 elif outcome.get("retry") and job.attempts < self._max_attempts:
                     job.status = "queued"
                     job.error = outcome.get("error")
-                    retry = True
+                    with self._lock:  # before the commit: the poll must not see it queued and due
+                        self._not_before[job_id] = time.monotonic() + self.backoff_s(attempt)
                 else:
                     job.status = "failed"
                     job.error = outcome.get("error")
@@ -182,9 +183,6 @@ class JobRunner:
                 self._suspects.discard(job_id)
             JOBS_FINISHED.labels(kind=kind, status=status).inc()
             log.info("job finished", extra={"job_id": job_id, "kind": kind, "status": status, "attempt": attempt})
-            if retry:
-                with self._lock:
-                    self._not_before[job_id] = time.monotonic() + self.backoff_s(attempt)
             if again:
                 self.submit(job_id)
         except Exception:
