@@ -1,5 +1,5 @@
-"""Issue 20, items 1-6 and 13: body limits before parsing, key revocation and expiry, the page cookie,
-health and metrics; what a caller without a valid key can make the server do."""
+"""Issue 20, items 1, 2 and 6: body limits before parsing, key listing, revocation and expiry, and no server
+path in any error message (item 13's health and metrics test is in test_service_hardening.py)."""
 
 from __future__ import annotations
 
@@ -24,28 +24,6 @@ pytestmark = pytest.mark.service
 
 API = "/api/v1"
 ADMIN = auth(ADMIN_KEY)
-
-
-def test_health_is_minimal_without_a_key_and_metrics_need_one(tmp_path, database_url):
-    settings = make_settings(tmp_path / "data", database_url, run_schedules=False)
-    with TestClient(create_app(settings)) as client:
-        for headers in ({}, auth("shm_not-a-valid-key")):
-            anonymous = client.get(f"{API}/health", headers=headers)
-            assert anonymous.status_code == 200 and anonymous.json() == {"status": "ok"}
-        full = client.get(f"{API}/health", headers=ADMIN).json()
-        assert full["status"] == "ok" and full["database_dialect"] in ("sqlite", "postgresql")
-        assert full["versions"]["fastapi"] and full["executor"]
-
-        refused = client.get("/metrics")
-        assert refused.status_code == 401 and refused.headers["www-authenticate"] == "Bearer"
-        assert "shm_http_requests_total" not in refused.text
-        assert client.get("/metrics", headers=auth("shm_not-a-valid-key")).status_code == 401
-        scraped = client.get("/metrics", headers=ADMIN)
-        assert scraped.status_code == 200 and "shm_http_requests_total" in scraped.text
-
-    public = settings.model_copy(update={"metrics_public": True})
-    with TestClient(create_app(public)) as client:
-        assert "shm_http_requests_total" in client.get("/metrics").text
 
 
 def _asgi_request(app, method: str, path: str, headers: dict[str, str], chunks: list[bytes]) -> tuple[int, dict, int]:
