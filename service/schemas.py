@@ -15,6 +15,7 @@ OBJECT_ID_PATTERN = r"^[0-9a-f]{32}$"
 ANGLE_PATTERN = r"^1:[0-9]+(\.[0-9]+)?$"
 # the IANA names the service can load (the schema lists them, so it accepts exactly what the validation does)
 TIMEZONES = frozenset(available_timezones())
+MAX_SIMULATION_WHEELS = 1000  # service.core.jobs refuses more in one job
 
 _NUMBER = r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"
 _EFFECT = re.compile(rf"^[a-z][a-z0-9_]*(?::[a-z][a-z0-9_]*={_NUMBER}(?::{_NUMBER})?"
@@ -201,10 +202,19 @@ class SimulationRequest(BaseModel):
     lateral_mm: float = Field(default=0.0, ge=-100, le=100)
     effect: list[Annotated[str, Field(max_length=512, json_schema_extra={"pattern": _EFFECT.pattern})]] = Field(
         default_factory=list, max_length=32, description="as --effect ID:key=value,... (repeatable)")
-    # service.core.jobs.MAX_SIMULATION_WHEELS: one simulation job's Monte Carlo (a test keeps them equal)
-    wheels: int = Field(default=1, ge=1, le=1000)
+    # at most service.core.jobs.MAX_SIMULATION_WHEELS, one simulation job's Monte Carlo (a test keeps them
+    # equal); the maximum is in the document and checked by _wheels_within_a_job, whose message names it
+    wheels: int = Field(default=1, ge=1, json_schema_extra={"maximum": MAX_SIMULATION_WHEELS})
 
     _finite_values = field_validator("speed_kmh", "lateral_mm")(_finite)
+
+    @field_validator("wheels")
+    @classmethod
+    def _wheels_within_a_job(cls, value: int) -> int:
+        if value > MAX_SIMULATION_WHEELS:
+            raise ValueError(f"at most {MAX_SIMULATION_WHEELS} per simulation job (MAX_SIMULATION_WHEELS), "
+                             f"{value} asked")
+        return value
 
     @field_validator("effect")
     @classmethod

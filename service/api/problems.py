@@ -118,6 +118,11 @@ def add_problem_handlers(app: FastAPI) -> None:
         return problem_response(422, f"{where}: {first['msg']}{more}" if where else first["msg"] + more,
                                 type_=problem_type("validation"), title="Request validation failed", errors=errors)
 
+    @app.exception_handler(Exception)
+    async def _internal(_request: Request, _exc: Exception):
+        # Starlette logs the exception after this answer; the answer itself says nothing of it
+        return problem_response(500, "an internal error; the server's log has the details")
+
     @app.exception_handler(NotFound)
     async def _not_found(request: Request, exc: NotFound):
         return problem_response(404, _without_server_paths(request, str(exc)), type_=problem_type("not-found"))

@@ -200,3 +200,16 @@ def test_the_simulation_body_allows_what_a_simulation_job_takes():
     from service.schemas import SimulationRequest
 
     assert SimulationRequest.model_json_schema()["properties"]["wheels"]["maximum"] == MAX_SIMULATION_WHEELS
+
+
+def test_an_internal_error_is_a_problem_that_tells_nothing(tmp_path, database_url, monkeypatch):
+    import service.api.routes.jobs as jobs_routes
+
+    def broken(**_kwargs):
+        raise RuntimeError(f"secret detail at {tmp_path}")
+
+    monkeypatch.setattr(jobs_routes, "list_jobs", broken)
+    app = create_app(make_settings(tmp_path / "data", database_url, run_schedules=False))
+    with TestClient(app, raise_server_exceptions=False) as client:
+        problem = _problem(client.get(f"{API}/jobs", headers=ADMIN), 500)
+    assert "secret" not in problem["detail"] and str(tmp_path) not in problem["detail"]
