@@ -28,9 +28,14 @@ from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse
 
 from service.api.deps import CrossingId, RuntimeDep, ViewerDep
 from service.api.locations import API_PREFIX, LOCATION
+from service.core.crossings import list_crossings
+from service.core.jobs import latest_done_jobs
+from service.core.keys import authenticate
 from service.db.models import utcnow
+from service.exceptions import NotFound
 from service.report.reports import iso, report_state
 from service.schemas import ReportAnswer, ReportPending
+from service.security import role_allows
 
 api_router = APIRouter(tags=["report"])
 pages_router = APIRouter(include_in_schema=False)
@@ -45,7 +50,6 @@ def how_to_diagnose(crossing_id: str) -> list[str]:
 
 def latest_diagnosis(session, crossing_id: str) -> dict[str, Any]:
     """The newest done diagnosis job's report, or ``{"status": "not_run", "how_to_run": [...]}``."""
-    from service.core.jobs import latest_done_jobs
 
     for job in latest_done_jobs(session=session, crossing_id=crossing_id, kind="diagnosis", limit=1):
         if job.result:
@@ -111,8 +115,6 @@ class PageKey(NamedTuple):
 
 def _viewer_key(runtime, key: str | None) -> PageKey | None:
     """The key's role and expiry when it is active and may read, else None."""
-    from service.core.keys import authenticate
-    from service.security import role_allows
 
     if not key:
         return None
@@ -166,9 +168,7 @@ def crossing_list(request: Request, runtime: RuntimeDep):
     if (redirect := _key_redirect(request, runtime)) is not None:
         return redirect
     _page_caller(request, runtime)
-    from service.core.crossings import list_crossings
-    from service.core.jobs import latest_done_jobs
-    from service.report.html import crossing_list_page
+    from service.report.html import crossing_list_page  # matplotlib: loaded with the first page, not at start
 
     rows = []
     with runtime.db.read_session() as session:

@@ -19,6 +19,10 @@ def client(tmp_path_factory):
 
     data = tmp_path_factory.mktemp("shm-data")
     url = os.environ.get("SHM_TEST_DATABASE_URL") or f"sqlite:///{data / 'shm.sqlite'}"
+    if url == os.environ.get("SHM_TEST_DATABASE_URL"):
+        from tests.service.conftest import reset_database
+
+        reset_database(url)  # other tests' keys and crossings: this module's admin key must be the bootstrap one
     settings = Settings(data_dir=data, database_url=url, admin_key=ADMIN, run_schedules=False, job_workers=1)
     with TestClient(create_app(settings)) as c:
         yield c
