@@ -52,13 +52,16 @@ def _no_assessing_here(client, monkeypatch) -> list[str]:
     runtime = client.app.state.runtime
     run_for_real = runtime.runner.submit
     submitted: list[str] = []
+    # the runner's poller hands queued jobs over from its own thread, beside the requests' threads
+    handed_over = threading.Lock()
 
     def submit(job_id: str) -> None:
         with runtime.db.read_session() as session:
             kind = session.get(Job, job_id).kind
         if kind == "assessment":
-            if job_id not in submitted:
-                submitted.append(job_id)
+            with handed_over:
+                if job_id not in submitted:
+                    submitted.append(job_id)
         else:
             run_for_real(job_id)
 

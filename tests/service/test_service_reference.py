@@ -68,6 +68,17 @@ def test_reference_period_put_get_delete_roles_and_invalid_bodies(tmp_path, data
         assert client.delete(url, headers=engineer).status_code == 404
 
 
+def _report_when_computed(client, viewer, engineer):
+    """The crossing's report: a miss answers 202 with the assessment job it queued (issue 20 item 5); wait for
+    that job, then read the report it made."""
+    url = f"{API}/crossings/{CROSSING_ID}/report"
+    answer = client.get(url, headers=viewer)
+    if answer.status_code == 202:
+        wait_job(client.get, answer.json()["job_id"], engineer)
+        answer = client.get(url, headers=viewer)
+    return answer
+
+
 def test_report_is_history_mode_with_a_reference_and_design_mode_without(tmp_path, database_url, monkeypatch):
     import service.jobs.assessment as assessment_job
 
@@ -84,14 +95,14 @@ def test_report_is_history_mode_with_a_reference_and_design_mode_without(tmp_pat
             answer = client.post(f"{API}/crossings/{CROSSING_ID}/recordings", content=f.read_bytes(), headers=engineer)
             assert wait_job(client.get, answer.json()["job_id"], engineer)["status"] == "done"
 
-        design = client.get(f"{API}/crossings/{CROSSING_ID}/report", headers=viewer)
+        design = _report_when_computed(client, viewer, engineer)
         assert design.status_code == 200, design.text
         assert design.json()["mode"] == "design" and design.json()["counts"]["n_recordings"] == 3
         assert all("margin" in c for c in design.json()["decision"]["criteria"])
 
         reference = {"from": "2026-11-02", "to": "2026-11-03"}
         assert client.put(f"{API}/crossings/{CROSSING_ID}/reference", json=reference, headers=engineer).status_code == 200
-        history = client.get(f"{API}/crossings/{CROSSING_ID}/report", headers=viewer)
+        history = _report_when_computed(client, viewer, engineer)
         assert history.status_code == 200, history.text
         doc = history.json()
         assert doc["mode"] == "history" and doc["stage"] == "as_designed", doc["decided_by"]
@@ -99,12 +110,14 @@ def test_report_is_history_mode_with_a_reference_and_design_mode_without(tmp_pat
         assert doc["reference"]["period_set"] == {"from": "2026-11-02T00:00:00.000000Z",
                                                   "to": "2026-11-04T00:00:00.000000Z"}
 
-        # a reference period that holds no recording is a clear 422, naming the period, not a path
+        # a reference period that holds no recording fails its assessment with a clear reason naming the
+        # period, not a path; the report resource says so with what exists (status "failed", docs/service.md)
         empty = {"from": "2026-10-01", "to": "2026-10-02"}
         assert client.put(f"{API}/crossings/{CROSSING_ID}/reference", json=empty, headers=engineer).status_code == 200
-        answer = client.get(f"{API}/crossings/{CROSSING_ID}/report", headers=viewer)
-        assert answer.status_code == 422 and "holds no ingested recording" in answer.json()["detail"]
+        answer = _report_when_computed(client, viewer, engineer)
+        assert answer.status_code == 200 and answer.json()["status"] == "failed", answer.text
+        assert "holds no ingested recording" in answer.json()["detail"]
         assert str(tmp_path) not in answer.text
 
         assert client.delete(f"{API}/crossings/{CROSSING_ID}/reference", headers=engineer).status_code == 204
-        assert client.get(f"{API}/crossings/{CROSSING_ID}/report", headers=viewer).json()["mode"] == "design"
+        assert _report_when_computed(client, viewer, engineer).json()["mode"] == "design"
