@@ -196,10 +196,11 @@ class SimulationRequest(BaseModel):
     angle: str | None = Field(default=None, pattern=ANGLE_PATTERN, max_length=32)
     rail: str | None = Field(default=None, min_length=1, max_length=32, pattern=r"^[A-Za-z0-9._-]+$")
     direction: Literal["facing", "trailing"] = "facing"
-    speed_kmh: float = Field(default=140.0, gt=0, le=400)
+    # the bounds sim.simulation.SimulationOptions.validate takes, so the document allows what a simulation runs
+    speed_kmh: float = Field(default=140.0, ge=1, le=400)
     profiles_id: str | None = Field(default=None, pattern=OBJECT_ID_PATTERN,
                                     description="an uploaded crossing-profiles/1 document (instead of --profiles FILE)")
-    lateral_mm: float = Field(default=0.0, ge=-100, le=100)
+    lateral_mm: float = Field(default=0.0, ge=-30, le=30)
     effect: list[Annotated[str, Field(max_length=512, json_schema_extra={"pattern": _EFFECT.pattern})]] = Field(
         default_factory=list, max_length=32, description="as --effect ID:key=value,... (repeatable)")
     # at most service.core.jobs.MAX_SIMULATION_WHEELS, one simulation job's Monte Carlo (a test keeps them

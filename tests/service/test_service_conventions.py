@@ -213,3 +213,17 @@ def test_an_internal_error_is_a_problem_that_tells_nothing(tmp_path, database_ur
     with TestClient(app, raise_server_exceptions=False) as client:
         problem = _problem(client.get(f"{API}/jobs", headers=ADMIN), 500)
     assert "secret" not in problem["detail"] and str(tmp_path) not in problem["detail"]
+
+
+@pytest.mark.parametrize(("field", "inside", "outside"), [("speed_kmh", 1.0, 0.5), ("lateral_mm", -30.0, 30.5)])
+def test_the_simulation_body_bounds_are_the_simulators(field, inside, outside):
+    from service.schemas import SimulationRequest
+    from sim.exceptions import ParameterError
+    from sim.simulation import SimulationOptions
+
+    SimulationOptions(**{field: inside}).validate()
+    with pytest.raises(ParameterError):
+        SimulationOptions(**{field: outside}).validate()
+    SimulationRequest(**{field: inside})
+    with pytest.raises(ValueError):
+        SimulationRequest(**{field: outside})
