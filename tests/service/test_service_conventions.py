@@ -227,3 +227,23 @@ def test_the_simulation_body_bounds_are_the_simulators(field, inside, outside):
     SimulationRequest(**{field: inside})
     with pytest.raises(ValueError):
         SimulationRequest(**{field: outside})
+
+
+def test_a_broken_recording_rule_names_the_file_not_its_server_path(tmp_path, database_url):
+    from fastapi import APIRouter
+
+    from ingest.exceptions import RecordingError
+
+    data_dir = tmp_path / "data"
+    router = APIRouter()
+
+    @router.get("/broken-recording")
+    def broken():
+        raise RecordingError(str(data_dir / "recordings" / "ab" / "ab12.mcap"), "rule 7: a rule", "what was found")
+
+    app = create_app(make_settings(data_dir, database_url, run_schedules=False), routers=((router, ""),))
+    with TestClient(app) as client:
+        problem = _problem(client.get("/broken-recording"), 422)
+    assert problem["type"].endswith(":rule-broken")
+    assert (problem["rule"], problem["file"]) == ("rule 7: a rule", "ab12.mcap")
+    assert str(tmp_path) not in problem["detail"] and "ab12.mcap: rule 7: a rule" in problem["detail"]
