@@ -22,6 +22,7 @@ from service.schemas import (
     CrossingCreate,
     CrossingIndicators,
     CrossingOut,
+    CrossingUpdate,
     CrossingWheels,
     DiagnosisRequest,
     JobCreated,
@@ -60,6 +61,15 @@ def list_crossings(session: ReadSessionDep, _: ViewerDep, limit: LimitQuery = DE
 @router.get("/crossings/{crossing_id}", response_model=CrossingOut)
 def get_crossing(crossing_id: CrossingId, session: ReadSessionDep, _: ViewerDep) -> CrossingOut:
     crossing = crossings.get_crossing(session=session, crossing_id=crossing_id)
+    return crossings.crossing_out(session=session, crossing=crossing)
+
+
+@router.patch("/crossings/{crossing_id}", response_model=CrossingOut,
+              summary="change the crossing's settings: its time zone (the days of its per-day indicators)")
+def update_crossing(crossing_id: CrossingId, body: CrossingUpdate, session: SessionDep,
+                    _: EngineerDep) -> CrossingOut:
+    crossing = crossings.update_crossing(session=session, crossing_id=crossing_id, data=body)
+    session.commit()
     return crossings.crossing_out(session=session, crossing=crossing)
 
 
