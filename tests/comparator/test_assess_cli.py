@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 
 from service.cli import main
+from service.report.plots import PLOTS
 
 SAMPLE = Path(__file__).resolve().parents[2] / "sample_data"
 MC_WHEELS = "40"  # the default is 200; 40 keeps the test short and still gives a spread
@@ -40,7 +41,10 @@ def test_worn_crossing_is_degraded_by_rail_geometry_wear(capsys, tmp_path):
     # sample_data/make_sample_data.py again.
     assert first["id"] == "rail_geometry_wear" and first["rank"] == 1 and first["status"] == "verified", first
     assert doc["simulated"]["worn"]["impact_g"] > 1.5 * doc["simulated"]["designed"]["impact_g"]
-    assert page.read_text().count('<img class="plot"') == 6
+    # a worn crossing with its profiles has data for every plot of the page
+    html = page.read_text()
+    assert html.count('<img class="plot"') == len(PLOTS)
+    assert all(f'id="plot-{name}"' in html for name in PLOTS)
 
 
 def test_missing_folder_is_invalid_input(capsys, tmp_path):
