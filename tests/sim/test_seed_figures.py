@@ -219,10 +219,12 @@ def test_seed002_measured_third_frequency_250_hz():
 
 
 @pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "measured 35.5 Hz, 1.4 % below 36 Hz (36.1 Hz in the rigid run's window: the largest axle-box |a| moves "
-    "from 0.293 m, 13.5 g, to 0.486 m, 6.1 g, with the flexible wheelset); seed 002 section 5 finds the 40 Hz "
-    "'also pinpointed in the flexible wheelset model'. Cause of the 7 % fall from the rigid 38.1 Hz not "
-    "isolated"))
+    "measured 35.5 Hz, 1.4 % below 36 Hz (36.1 Hz in the rigid run's window; the largest axle-box |a| moves "
+    "from 0.293 m, 13.5 g, to 0.486 m, 6.1 g). Seed 002 section 5 finds the 40 Hz 'also pinpointed in the "
+    "flexible wheelset model', but applies the calibrated MBD's contact forces to its flexible wheelset one "
+    "way (Fig 13); ours couples the bending DOF, whose spring (87.7 MN/m: 30 % of the 560 kg wheel at 115 Hz) "
+    "then sits in series under the 392 kg axle on the 45 MN/m ballast: two-mass estimate 36.5 Hz against the "
+    "one-mass 39.4 Hz (-7.3 %; measured 38.1 -> 35.5 Hz, -6.8 %)"))
 def test_seed002_full_track_mode_kept_with_the_flexible_wheelset():
     f, g = seed002_gws(True)
     p, _ = peak(f, g, *FULL_TRACK_BAND)
