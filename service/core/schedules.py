@@ -3,7 +3,9 @@
 * ``resimulate``: a simulation job on the designed geometry and, when the
   crossing has a measured crossing-profiles/1 document, one on the latest
   measured (by ``measured_at``); ``params.options`` holds ``shm simulate`` options.
-* ``assess``: an assessment job over every ingested recording of the crossing.
+* ``assess``: an assessment job over every ingested recording of the crossing, queued through
+  :func:`service.core.assessments.enqueue_assessment` (the job already queued or running for the same
+  inputs, a report miss's included, when there is one).
 * ``diagnose``: a diagnosis job; ``params.baseline`` / ``params.recordings``
   are periods ``{"from", "to"}``; without them the baseline is the first
   30 days of recordings and the recordings are the last 30 days.
@@ -21,6 +23,7 @@ from pydantic import TypeAdapter
 from sqlalchemy import and_, func, or_, select
 from sqlalchemy.orm import Session
 
+from service.core.assessments import enqueue_assessment
 from service.core.crossings import crossing_payload, get_crossing, latest_profile
 from service.core.jobs import create_job, recording_paths, simulation_payload
 from service.core.pages import decode_cursor, page
@@ -199,8 +202,11 @@ def task_jobs(*, session: Session, storage: Storage, schedule: Schedule) -> list
                 session=session, storage=storage, crossing=crossing, request={**options, "profiles_id": profile.id})))
         return jobs
     if schedule.task == "assess":
-        return [create_job(session=session, kind="assessment", **common,
-                           payload=assessment_payload(session=session, storage=storage, crossing=crossing))]
+        # The report miss's enqueue path: an assessment of the same inputs already queued or running (a
+        # report read's, or this schedule's previous run still waiting) is the run's job, not a second one.
+        job, _ = enqueue_assessment(session=session, crossing_id=crossing.id, schedule_id=schedule.id,
+                                    payload=assessment_payload(session=session, storage=storage, crossing=crossing))
+        return [job]
     if schedule.task == "diagnose":
         return [create_job(session=session, kind="diagnosis", **common,
                            payload=diagnosis_payload(session=session, storage=storage, crossing=crossing,

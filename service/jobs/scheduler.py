@@ -69,7 +69,9 @@ class ScheduleRunner:
         return [job.id for job in self._aps.get_jobs()]
 
     def fire(self, schedule_id: str) -> list[str]:
-        """One run of a schedule: create its jobs, persist the next run time, submit."""
+        """One run of a schedule: create its jobs (an assess run may reuse an identical queued or running
+        assessment job; submitting that one again hands it over only if it is still queued, since the
+        claim is an update of a queued row), persist the next run time, submit."""
         try:
             with self._db.session() as session:
                 schedule = session.get(Schedule, schedule_id)

@@ -18,17 +18,17 @@ queues a new job; a failed job is not retried by reads (a schedule's
 
 from __future__ import annotations
 
-import hashlib
 import time
 from datetime import datetime, timezone
 from typing import Any
 
-from sqlalchemy import func, select, text
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
+from service.core.assessments import enqueue_assessment, same_inputs
 from service.core.crossings import get_crossing
 from service.core.indicators import crossing_indicators
-from service.core.jobs import create_job, latest_done_jobs
+from service.core.jobs import latest_done_jobs
 from service.core.recordings import recordings_in_period
 from service.core.references import find_reference
 from service.core.schedules import assessment_payload
@@ -36,23 +36,12 @@ from service.db.models import Job, Recording, Wheel
 from service.exceptions import InvalidRequest
 from service.security import public_message
 
-ACTIVE = ("queued", "running")
-
-
 def iso(moment: datetime | None) -> str | None:
     if moment is None:
         return None
     if moment.tzinfo is None:
         moment = moment.replace(tzinfo=timezone.utc)
     return moment.isoformat().replace("+00:00", "Z")
-
-
-def same_inputs(stored: dict, payload: dict) -> bool:
-    """Whether a job's payload assessed the same recordings, profiles and reference as ``payload``."""
-    return (sorted(stored.get("recordings") or []) == sorted(payload["recordings"])
-            and stored.get("profiles_id") == payload.get("profiles_id")
-            and sorted(stored.get("reference") or []) == sorted(payload.get("reference") or [])
-            and stored.get("reference_period") == payload.get("reference_period"))
 
 
 def stored_report(session: Session, crossing_id: str, payload: dict) -> dict | None:
@@ -66,12 +55,6 @@ def _latest_failed(session: Session, crossing_id: str, payload: dict) -> Job | N
     jobs = session.scalars(select(Job).where(Job.crossing_id == crossing_id, Job.kind == "assessment",
                                              Job.status == "failed")
                            .order_by(Job.finished_at.desc()).limit(5)).all()
-    return next((job for job in jobs if same_inputs(job.payload, payload)), None)
-
-
-def _active(session: Session, crossing_id: str, payload: dict) -> Job | None:
-    jobs = session.scalars(select(Job).where(Job.crossing_id == crossing_id, Job.kind == "assessment",
-                                             Job.status.in_(ACTIVE)).order_by(Job.created_at)).all()
     return next((job for job in jobs if same_inputs(job.payload, payload)), None)
 
 
@@ -108,29 +91,6 @@ def what_exists(session: Session, crossing_id: str, *, with_indicators: bool) ->
     if with_indicators:
         exists["indicators"] = crossing_indicators(session=session, crossing_id=crossing_id, start=None, end=None)
     return exists
-
-
-def _lock_crossing(session: Session, crossing_id: str) -> None:
-    """Serialise enqueueing for one crossing until the transaction ends.
-
-    SQLite transactions here start ``BEGIN IMMEDIATE`` (one writer at a time), which already does it;
-    PostgreSQL's read-committed check-then-insert would not, so it takes a transaction advisory lock.
-    """
-    if session.get_bind().dialect.name == "postgresql":
-        key = int.from_bytes(hashlib.sha256(f"assessment:{crossing_id}".encode()).digest()[:8], "big", signed=True)
-        session.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": key})
-
-
-def enqueue_assessment(*, session: Session, crossing_id: str, payload: dict) -> tuple[Job, bool]:
-    """The queued or running assessment job for these inputs, or a new one: (job, created).
-
-    In a write transaction; concurrent callers for the same crossing get the same job.
-    """
-    _lock_crossing(session, crossing_id)
-    job = _active(session, crossing_id, payload)
-    if job is not None:
-        return job, False
-    return create_job(session=session, kind="assessment", payload=payload, crossing_id=crossing_id), True
 
 
 def report_state(runtime, crossing_id: str) -> dict[str, Any]:

@@ -117,6 +117,59 @@ def test_a_report_miss_enqueues_one_job_for_concurrent_readers(service, tmp_path
     assert len(_assessment_jobs(service)) == 2
 
 
+def test_a_schedule_and_a_report_miss_share_one_assessment_job(service, tmp_path, monkeypatch, report_doc):
+    """A schedule's assess run goes through the report miss's enqueue path: never two identical jobs queued."""
+    from service.jobs.scheduler import ScheduleRunner
+
+    _ingest(service, write_recording(tmp_path / "a.mcap", n_passages=6))
+    submitted = _no_assessing_here(service, monkeypatch)
+    runtime = service.app.state.runtime
+    # the fixture's app runs no schedules (run_schedules=False): fire by hand, with the runtime's runner
+    scheduler = ScheduleRunner(db=runtime.db, storage=runtime.storage, runner=runtime.runner)
+    schedule = service.post(f"{API}/schedules", headers=ADMIN,
+                            json={"crossing_id": CROSSING_ID, "task": "assess", "every": "P1D"})
+    assert schedule.status_code == 201, schedule.text
+    schedule_id = schedule.json()["id"]
+
+    # The schedule first: a report miss for the same inputs answers with the schedule's job.
+    first = scheduler.fire(schedule_id)
+    assert len(first) == 1
+    read = service.get(f"{API}/crossings/{CROSSING_ID}/report", headers=ADMIN)
+    assert read.status_code == 202 and read.json()["job_id"] == first[0]
+    # the schedule's next run while its job still waits: the same job again
+    assert scheduler.fire(schedule_id) == first
+    assert _assessment_jobs(service) == first == submitted
+    with runtime.db.session() as session:
+        job = session.get(Job, first[0])
+        assert job.schedule_id == schedule_id
+        job.status, job.result, job.finished_at = "done", report_doc, datetime.now(timezone.utc)
+
+    # New data, then report misses and a schedule run at once: one job for the new inputs, whoever made it.
+    _ingest(service, write_recording(tmp_path / "b.mcap", n_passages=2, seed=5, start_ns=1_793_700_000_000_000_000))
+    barrier = threading.Barrier(4)
+    reads: list = []
+    fired: list[list[str]] = []
+
+    def read_report():
+        barrier.wait()
+        reads.append(service.get(f"{API}/crossings/{CROSSING_ID}/report", headers=ADMIN))
+
+    def fire():
+        barrier.wait()
+        fired.append(scheduler.fire(schedule_id))
+
+    threads = [threading.Thread(target=read_report) for _ in range(3)] + [threading.Thread(target=fire)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(timeout=60)
+    assert [r.status_code for r in reads] == [202] * 3, [r.text for r in reads]
+    assert len(fired) == 1 and len(fired[0]) == 1
+    second = fired[0][0]
+    assert second != first[0] and {r.json()["job_id"] for r in reads} == {second}
+    assert _assessment_jobs(service) == [first[0], second] == submitted
+
+
 def test_too_few_wheels_renders_what_exists(service, tmp_path, monkeypatch):
     _ingest(service, write_recording(tmp_path / "a.mcap", n_passages=1))
     submitted = _no_assessing_here(service, monkeypatch)
