@@ -1,12 +1,21 @@
-"""The one small interface every physics effect implements, and the model spec it edits.
+"""The one small interface every physics effect implements, and the specs it edits.
 
 An effect is built with named parameters (validated against its
-``PARAMETERS``: name, default, bounds, unit) and changes the model through
-``apply(model)`` before the model is assembled. ``model`` is a
-:class:`ModelSpec`: the parameter set plus hooks for what the effects may
-change (track supports and pads, the running surface seen by the contact,
-the Hertz stiffness, the wheelset, the lateral spread of wheels, measured
-profiles). No effect: the designed crossing.
+``PARAMETERS``: name, default, bounds, unit) and owns its physics through
+three hooks, each a do-nothing by default; an effect overrides the ones it
+needs and the case builder (:func:`sim.case.build_case`) calls them in this
+order for every effect of the case:
+
+1. ``apply(model)``: the parameter set and what the contact sees
+   (:class:`ModelSpec`: the running surface, the Hertz stiffness, the
+   wheels' lateral spread, measured profiles);
+2. ``apply_track(track)``: the track before it is built
+   (:class:`TrackSpec`: its parameters, pads, sleepers' ballast);
+3. ``apply_vehicle(vehicle)``: the built vehicle
+   (:class:`sim.vehicle.VehicleModel`: DOFs, masses, springs).
+
+A new effect is one module in ``sim/effects/`` and its entry in the registry
+(``sim/effects/__init__.py``). No effect: the designed crossing.
 """
 
 from __future__ import annotations
@@ -18,6 +27,9 @@ from typing import Any, Callable, ClassVar
 import numpy as np
 
 from sim.exceptions import ParameterError
+from sim.vehicle import VehicleModel
+
+HOOKS = ("apply", "apply_track", "apply_vehicle")
 
 
 @dataclass(frozen=True)
@@ -75,19 +87,40 @@ class ModelSpec:
     """What effects may change before assembly (SI unless the name says mm)."""
 
     parameters: dict
-    pad_factors: list[tuple[float, float, float]] = field(default_factory=list)
-    hanging_sleepers: list[tuple[float, float]] = field(default_factory=list)   # (sleeper_x_m, gap_m)
     rise_modifiers: list[RiseModifier] = field(default_factory=list)           # f(x_m, parts, rise_mm (P, N)) -> rise_mm
     hertz_factor: float = 1.0
     lateral_mean_change_mm: float = 0.0
     lateral_std_change_mm: float = 0.0
-    wheelset_flexibility: dict | None = None
     profiles: Any = None
     applied: list[dict] = field(default_factory=list)
 
 
+@dataclass
+class TrackSpec:
+    """The track as it is about to be built, what ``Effect.apply_track`` may change (SI units).
+
+    ``kind``: ``rail_beam`` (fixed in space) or ``moving`` (co-running). ``parameters``: the
+    parameter set's track values the builder takes. ``sleeper_x_m``: positions of the sleepers
+    the builder makes, m (empty for the co-running track). ``pad_factors``: (x_min_m, x_max_m,
+    stiffness_ratio) multiplying the pad stiffness and damping of the sleepers inside.
+    ``ballast_gaps``: (sleeper index, gap_m): that sleeper's linear ballast is left out and the
+    ballast supports it only once it has moved down by gap_m (a non-linear support).
+    """
+
+    kind: str
+    parameters: dict
+    sleeper_x_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    pad_factors: list[tuple[float, float, float]] = field(default_factory=list)
+    ballast_gaps: list[tuple[int, float]] = field(default_factory=list)
+
+    @property
+    def fixed_in_space(self) -> bool:
+        return self.kind == "rail_beam"
+
+
 class Effect:
-    """Base of every effect: subclasses set ``id``, ``description``, ``PARAMETERS`` and ``apply``."""
+    """Base of every effect: subclasses set ``id``, ``description``, ``PARAMETERS`` and override at least
+    one of the hooks ``apply``, ``apply_track``, ``apply_vehicle`` (module docstring)."""
 
     id: ClassVar[str] = ""
     description: ClassVar[str] = ""
@@ -102,8 +135,19 @@ class Effect:
             )
         self.params = {name: spec.validate(self.id, params.get(name, spec.default)) for name, spec in specs.items()}
 
-    def apply(self, model: ModelSpec) -> None:  # pragma: no cover - interface
-        raise NotImplementedError
+    def apply(self, model: ModelSpec) -> None:
+        """Change the parameter set or what the contact sees (the running surface, Hertz, wheels)."""
+
+    def apply_track(self, track: TrackSpec) -> None:
+        """Change the track before it is built (pads, sleepers' ballast, track parameters)."""
+
+    def apply_vehicle(self, vehicle: VehicleModel) -> None:
+        """Change the built vehicle (add DOFs, move masses, add springs)."""
+
+    @classmethod
+    def hooks(cls) -> tuple[str, ...]:
+        """The hooks this effect overrides, in the order the case builder calls them."""
+        return tuple(h for h in HOOKS if getattr(cls, h) is not getattr(Effect, h))
 
     @classmethod
     def describe(cls) -> dict:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
-from sim.effects.base import Effect, ModelSpec, ParameterSpec
+import numpy as np
 
+from sim.effects.base import Effect, ParameterSpec, TrackSpec
+from sim.exceptions import ParameterError
 
 DEFAULT_SLEEPER_SPACING_M = 0.6   # the rail-beam sets' spacing, for a parameter set that does not give one
 
@@ -28,10 +30,14 @@ class HangingSleeper(Effect):
         offsets = range(-((count - 1) // 2), count // 2 + 1)
         return [self.params["sleeper_x_m"] + k * spacing_m for k in offsets]
 
-    def apply(self, model: ModelSpec) -> None:
-        spacing = float(model.parameters.get("track", {}).get("sleeper_spacing_m", DEFAULT_SLEEPER_SPACING_M))
+    def apply_track(self, track: TrackSpec) -> None:
+        if not track.fixed_in_space:
+            # a co-running track has no sleeper at a place along the crossing to void
+            raise ParameterError("hanging_sleeper needs a track fixed in space (track='rail_beam')")
+        spacing = float(track.parameters.get("sleeper_spacing_m", DEFAULT_SLEEPER_SPACING_M))
+        gap_m = self.params["gap_mm"] * 1e-3
         for x_m in self.sleepers_x_m(spacing):
-            model.hanging_sleepers.append((x_m, self.params["gap_mm"] * 1e-3))
+            track.ballast_gaps.append((int(np.argmin(np.abs(track.sleeper_x_m - x_m))), gap_m))
 
 
 class RailPadDegradation(Effect):
@@ -42,6 +48,6 @@ class RailPadDegradation(Effect):
         ParameterSpec("stiffness_ratio", 0.5, (0.01, 2.0), "1", "degraded / calibrated pad stiffness"),
     )
 
-    def apply(self, model: ModelSpec) -> None:
+    def apply_track(self, track: TrackSpec) -> None:
         lo, hi = self.params["x_m"]
-        model.pad_factors.append((lo, hi, self.params["stiffness_ratio"]))
+        track.pad_factors.append((lo, hi, self.params["stiffness_ratio"]))

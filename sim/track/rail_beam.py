@@ -77,6 +77,19 @@ def build_rail_beam(track: dict, cutoff_hz: float = 3000.0, pad_factors=None,
     return _build_cached(json.dumps(p, sort_keys=True), float(cutoff_hz))
 
 
+def sleeper_positions_m(track: dict) -> np.ndarray:
+    """Sleeper positions (m from the TP) of the rail beam a parameter-set ``track`` dict builds.
+
+    Known before the beam is built, so that an effect can pick sleepers by position without an
+    eigen-decomposition of the track it is about to change."""
+    x0, x1 = track["beam_x_m"]
+    spacing = track["sleeper_spacing_m"]
+    ref = track["sleeper_reference_x_m"]
+    k_first = int(np.ceil((x0 - ref) / spacing - 1e-9))
+    sleeper_x = ref + spacing * np.arange(k_first, int(np.floor((x1 - ref) / spacing + 1e-9)) + 1)
+    return sleeper_x[(sleeper_x > x0 + 1e-9) & (sleeper_x < x1 - 1e-9)]
+
+
 def _assemble(p: dict, cutoff_hz: float) -> TrackModel:
     x0, x1 = p["beam_x_m"]
     le = p["element_length_m"]
@@ -88,11 +101,7 @@ def _assemble(p: dict, cutoff_hz: float) -> TrackModel:
         raise ParameterError(f"sensor_x_m {p['sensor_x_m']} (the accelerometer's position) lies outside the "
                              f"modelled rail beam {p['beam_x_m']} m")
     node_x = x0 + le * np.arange(n_el + 1)
-    spacing = p["sleeper_spacing_m"]
-    ref = p["sleeper_reference_x_m"]
-    k_first = int(np.ceil((x0 - ref) / spacing - 1e-9))
-    sleeper_x = ref + spacing * np.arange(k_first, int(np.floor((x1 - ref) / spacing + 1e-9)) + 1)
-    sleeper_x = sleeper_x[(sleeper_x > x0 + 1e-9) & (sleeper_x < x1 - 1e-9)]
+    sleeper_x = sleeper_positions_m(p)
     sleeper_node = np.rint((sleeper_x - x0) / le).astype(int)
     if np.max(np.abs(node_x[sleeper_node] - sleeper_x)) > 1e-6:
         raise ParameterError("element_length_m must divide the sleeper spacing and the sleeper reference position")
