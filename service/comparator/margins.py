@@ -18,10 +18,10 @@ carries the error as a margin:
   against our designed Monte Carlo's size in docs/validation.md.
 
 The location and amplitude errors are *measured* each time from the
-simulator as it is (``sim.outputs_validation.seed000``, the seed's case:
+simulator as it is (``sim.validation_cases.seed000``, the seed's case:
 centred wheel, 140 km/h, sensor at 0.30 m; ~1 s, once per process), so they
 follow the model when it changes; the same figures are printed by
-``python -m sim.outputs_validation`` (docs/validation.md). The size error
+``python benchmarks/sim_validation.py`` (docs/validation.md). The size error
 needs a 200-wheel Monte Carlo and is kept as a documented constant.
 
 History mode compares two measured periods of the same crossing: the margin
@@ -42,7 +42,7 @@ SEED000_TRAILING_IMPACT_G = 95.0  # section 4.1.2, designed MBS (no healthy trai
 SEED000_TRAILING_IMPACT_X_M = 0.213  # section 4.1.2, designed MBS
 
 # docs/validation.md, "000 §3.2 fatigue area, 200 wheels, sigma_lat 1.5 mm": ours 26 mm against the seed's
-# measured 28 mm (0.191-0.217 m against 0.221-0.249 m), measured by `python -m sim.outputs_validation`.
+# measured 28 mm (0.191-0.217 m against 0.221-0.249 m), measured by `python benchmarks/sim_validation.py`.
 OURS_FACING_FATIGUE_AREA_SIZE_M = 0.026
 FATIGUE_AREA_SIZE_ERROR = abs(OURS_FACING_FATIGUE_AREA_SIZE_M - (SEED000_FACING_FATIGUE_AREA_M[1]
                                                                  - SEED000_FACING_FATIGUE_AREA_M[0])) \
@@ -53,7 +53,7 @@ FATIGUE_AREA_SIZE_ERROR = abs(OURS_FACING_FATIGUE_AREA_SIZE_M - (SEED000_FACING_
 # "no change", so a healthy pair of periods is far from them and this margin matters only for small samples.
 HISTORY_Z = 1.96
 
-MEASURE_COMMAND = "python -m sim.outputs_validation"
+MEASURE_COMMAND = "python benchmarks/sim_validation.py"
 
 
 @dataclass(frozen=True)
@@ -82,7 +82,7 @@ class DesignMargins:
 @lru_cache(maxsize=4)
 def _ours_in_the_seed_case(direction: str) -> tuple[float, float]:
     """Our designed impact (g) and impact location (m) in seed 000's case, measured by the simulator."""
-    from sim.outputs_validation import seed000
+    from sim.validation_cases import seed000
 
     result = seed000(direction)
     return float(result["impact_g"]), float(result["impact_x_m"])

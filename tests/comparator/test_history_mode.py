@@ -146,7 +146,7 @@ def test_a_missing_reference_folder_is_exit_2(periods, tmp_path, capsys):
 # --- design mode: the model's validated error as margin ------------------------------------------------------
 
 def test_design_margins_are_the_model_error_against_seed000():
-    from sim.outputs_validation import seed000
+    from sim.validation_cases import seed000
 
     ours = seed000("facing")
     m = design_margins("facing")

@@ -10,7 +10,7 @@ defaults (the VIRM-like car on the rail-beam track) are what is validated.
 import numpy as np
 import pytest
 
-from sim.outputs_validation import (peak_near, seed000, seed002_axlebox_gws, seed002_impact_x_m,
+from sim.validation_cases import (peak_near, seed000, seed002_axlebox_gws, seed002_impact_x_m,
                                    seed002_options)
 
 
@@ -117,8 +117,8 @@ def test_seed000_facing_sensor_has_the_onset_and_the_wing_release_peaks():
 
 
 def test_design_sweep_default_design_gives_the_default_figures(facing, trailing):
-    """sim.outputs_design_sweep with no change reproduces the default case (same surface via a profiles document)."""
-    from sim.outputs_design_sweep import design_figures
+    """sim.validation_cases.design_figures with no change reproduces the default case (same surface via a profiles document)."""
+    from sim.validation_cases import design_figures
 
     r = design_figures()
     assert r["facing"]["impact_x_m"] == pytest.approx(facing["impact_x_m"], abs=1e-4)
