@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from sim.vehicle import GRAVITY_M_PER_S2
+from sim.wavelet import global_wavelet_spectrum
 
 CROSSING_ZONE_M = (-0.5, 1.0)
 
@@ -147,8 +148,6 @@ class SimulationResult:
 
         With several wheels the spectrum is the mean over the wheels.
         """
-        from sim.wavelet import global_wavelet_spectrum
-
         if signal == "sensor":
             data = self.aligned_sensor_g if aligned else self.sensor_vertical_g
         elif signal == "axlebox":

@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from sim.contact.build import plain_rail_rise_mm
 from sim.contact.hertz import hertz_patch
 from sim.contact.search import contact_grid
 from sim.exceptions import ParameterError
@@ -118,8 +119,6 @@ def static_contact(surface, *, x_m: float, lateral_mm: float = 0.0, load_kn: flo
             contact_angle_deg=float(np.degrees(grid.contact_angle_rad[p, 0, 0])),
             rolling_radius_mm=float(grid.rolling_radius_m[p, 0, 0]) * 1e3,
         ))
-    from sim.contact.build import plain_rail_rise_mm
-
     datum = plain_rail_rise_mm(surface, wheel=wheel, wheel_radius_m=wheel_radius_m)
     return StaticContact(x_m=float(x_m), lateral_mm=float(lateral_mm), load_kN=float(load_kn),
                          wheel_z_mm=float(z) - datum, patches=patches)

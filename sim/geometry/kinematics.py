@@ -27,7 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.contact.build import build_contact_table
 from sim.contact.table import ContactTable
+from sim.exceptions import ParameterError
 
 DEFAULT_LOAD_KN = 10_000 * 9.81 / 2 / 1000  # seed 000 Table 1: 10 t axle load
 ZONE_M = (-0.6, 1.6)
@@ -111,14 +113,10 @@ def kinematic_trajectory(table_or_surface, lateral_mm: float = 0.0, *, load_kn: 
     result is always given along increasing x.
     """
     if direction not in ("facing", "trailing"):
-        from sim.exceptions import ParameterError
-
         raise ParameterError(f"direction {direction!r}: expected 'facing' or 'trailing'")
     if isinstance(table_or_surface, ContactTable):
         table = table_or_surface
     else:
-        from sim.contact.build import build_contact_table
-
         table = build_contact_table(table_or_surface)
     sample = table.at(table.x_m, lateral_mm)
     x = table.x_m

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
 import numpy as np
+
+# files only, never a window: the backend is chosen before pyplot is imported (this module is imported only
+# when figures are asked for: service/cli/geometry_cmd.py)
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
 
 # Seed 000 section 2.2 / Fig. 8-9: critical and control sections of the 1:9 cast crossing (x from the TP, m).
 CRITICAL_SECTIONS_M = {"CC": -0.50, "DD (TP)": 0.0, "DD-1": 0.09, "DD-2": 0.18, "EE": 0.515, "EE-1": 0.63,
@@ -13,8 +19,6 @@ CRITICAL_SECTIONS_M = {"CC": -0.50, "DD (TP)": 0.0, "DD-1": 0.09, "DD-2": 0.18, 
 
 def _save(fig, path: Path) -> Path:
     """Write one figure as PNG and release it (the CLI may draw many crossings in one process)."""
-    import matplotlib.pyplot as plt
-
     fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
@@ -22,11 +26,6 @@ def _save(fig, path: Path) -> Path:
 
 def write_figures(surface, table, trajectory, directory) -> list[Path]:
     """Write surface.png, sections.png and trajectory.png into ``directory``; returns the paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     paths = []

@@ -26,6 +26,7 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass, field
+from datetime import datetime
 from functools import cached_property
 from pathlib import Path
 
@@ -257,8 +258,6 @@ def surface_from_document(doc: dict, source: str = "<document>") -> CrossingSurf
     if kind == "measured" and not measured_at:
         _fail(source, "rule 1: 'measured_at' (ISO 8601 UTC) is required for kind 'measured'")
     if measured_at is not None:
-        from datetime import datetime
-
         try:
             datetime.fromisoformat(str(measured_at).replace("Z", "+00:00"))
         except ValueError:

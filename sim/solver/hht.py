@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from sim.exceptions import ParameterError
 from sim.solver.system import CoupledSystem
@@ -28,8 +29,6 @@ from sim.solver.system import CoupledSystem
 
 @functools.lru_cache(maxsize=1)
 def _blas_controller():
-    from threadpoolctl import ThreadpoolController
-
     return ThreadpoolController()
 
 
