@@ -34,6 +34,8 @@ PLACEHOLDER = re.compile(r"^[A-Z][A-Z0-9_]*(?:\.\.\.)?$")
 OPTION = re.compile(r"--[a-z][a-z0-9-]*")
 # the options whose values are input files or folders that must exist
 INPUT_DESTS = ("recordings", "profiles", "reference", "files", "sample_dir", "baseline", "assessment")
+# pytest's options that take the next word as their value
+PYTEST_VALUE_OPTIONS = {"-p", "-m", "-k", "-o", "-c", "--rootdir", "--deselect"}
 # shm commands fast enough to run here (about a second each)
 RUN = {"contact"}
 
@@ -156,8 +158,10 @@ def _check_python(command: Command, args: list[str]) -> None:
         if module == "service":
             _check_shm(command, rest)
         elif module == "pytest":
-            for word in rest:
-                if not word.startswith("-"):
+            # the value of an option such as -p no:cacheprovider or -m 'not slow' is not a test path
+            values = {i + 1 for i, word in enumerate(rest) if word in PYTEST_VALUE_OPTIONS}
+            for i, word in enumerate(rest):
+                if not word.startswith("-") and i not in values:
                     target = word.split("::")[0]
                     assert (ROOT / target).exists(), f"{command}: no test path {target}"
         else:
