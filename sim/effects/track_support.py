@@ -37,7 +37,13 @@ class HangingSleeper(Effect):
         spacing = float(track.parameters.get("sleeper_spacing_m", DEFAULT_SLEEPER_SPACING_M))
         gap_m = self.params["gap_mm"] * 1e-3
         for x_m in self.sleepers_x_m(spacing):
-            track.ballast_gaps.append((int(np.argmin(np.abs(track.sleeper_x_m - x_m))), gap_m))
+            i = int(np.argmin(np.abs(track.sleeper_x_m - x_m)))
+            if abs(track.sleeper_x_m[i] - x_m) > 0.5 * spacing:
+                # snapped to the end sleeper it would void that one again (its ballast support counted twice)
+                raise ParameterError(
+                    f"hanging_sleeper: the run of {self.params['count']} sleepers reaches x = {x_m:.2f} m, beyond "
+                    f"the modelled sleepers ({track.sleeper_x_m[0]:.2f} to {track.sleeper_x_m[-1]:.2f} m)")
+            track.ballast_gaps.append((i, gap_m))
 
 
 class RailPadDegradation(Effect):

@@ -73,6 +73,16 @@ def test_hanging_sleeper_voids_a_run_of_sleepers_in_its_track_hook():
     np.testing.assert_allclose(others, kp + kb)
 
 
+def test_a_voided_run_beyond_the_modelled_sleepers_is_refused():
+    """Snapped to the end sleeper, the run's outer sleepers voided it three times (its ballast counted thrice)."""
+    with pytest.raises(ParameterError, match="beyond the modelled sleepers"):
+        build_case(SimulationOptions(effects=[("hanging_sleeper", {"sleeper_x_m": 3.5, "count": 7})]))
+    # the diagnosis's farthest run (4 sleepers around 2.7 m: service/diagnosis/candidates.py) is modelled
+    spec = build_case(SimulationOptions(effects=[("hanging_sleeper", {"sleeper_x_m": 2.7, "count": 4})])).track_spec
+    indices = [i for i, _ in spec.ballast_gaps]
+    assert len(set(indices)) == 4 and np.allclose(spec.sleeper_x_m[indices], [2.1, 2.7, 3.3, 3.9])
+
+
 def test_hanging_sleeper_on_a_co_running_track_is_refused():
     with pytest.raises(ParameterError, match="fixed in space"):
         build_case(SimulationOptions(parameters="Shen2016_MBD", track="moving", vehicle="wheel",
