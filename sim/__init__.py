@@ -2,5 +2,9 @@
 
 geometry (profiles, designed and measured crossing surfaces), contact
 (search, Hertz, precomputed tables), vehicle, track, solver, pluggable
-physics effects and outputs. Knows nothing of the web or the database.
+physics effects (each owning its physics through hooks, ``sim.effects``) and
+outputs. A case: ``options`` -> ``case`` (building, contact-table cache) ->
+``run`` (solver, Monte Carlo over wheels) -> outputs; ``train`` superposes a
+whole train; ``simulation`` re-exports their public names (docs/dynamics.md).
+Knows nothing of the web or the database.
 """
