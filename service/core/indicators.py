@@ -32,6 +32,18 @@ def _as_ingest_wheel(row: Wheel):
     )
 
 
+def _in_period(query, *, crossing_id: str, start_ns: int | None, end_ns: int | None, direction: str | None):
+    """``query`` narrowed to a crossing's wheels by the time at the TP (with the margin) and the direction."""
+    query = query.where(Wheel.crossing_id == crossing_id)
+    if start_ns is not None:
+        query = query.where(Wheel.time_at_tp_ns >= start_ns - _MARGIN_NS)
+    if end_ns is not None:
+        query = query.where(Wheel.time_at_tp_ns < end_ns + _MARGIN_NS)
+    if direction:
+        query = query.where(Wheel.direction == direction)
+    return query
+
+
 def crossing_wheels(*, session: Session, crossing_id: str, start_ns: int | None = None, end_ns: int | None = None,
                     direction: str | None = None) -> list:
     """The stored wheels of a crossing as ``ingest.model.Wheel`` objects, in time order.
@@ -39,13 +51,7 @@ def crossing_wheels(*, session: Session, crossing_id: str, start_ns: int | None 
     The database narrows by the time at the TP (indexed) with a margin; pass the
     same period to ``ingest.indicators`` functions, which apply it to the impact time.
     """
-    query = select(Wheel).where(Wheel.crossing_id == crossing_id)
-    if start_ns is not None:
-        query = query.where(Wheel.time_at_tp_ns >= start_ns - _MARGIN_NS)
-    if end_ns is not None:
-        query = query.where(Wheel.time_at_tp_ns < end_ns + _MARGIN_NS)
-    if direction:
-        query = query.where(Wheel.direction == direction)
+    query = _in_period(select(Wheel), crossing_id=crossing_id, start_ns=start_ns, end_ns=end_ns, direction=direction)
     rows = session.scalars(query.order_by(Wheel.time_at_tp_ns, Wheel.id)).all()
     return [_as_ingest_wheel(row) for row in rows]
 
@@ -57,13 +63,8 @@ MAX_INDICATOR_WHEELS = 500_000
 
 def _check_wheel_count(*, session: Session, crossing_id: str, start_ns: int | None, end_ns: int | None,
                        direction: str | None) -> None:
-    query = select(func.count()).select_from(Wheel).where(Wheel.crossing_id == crossing_id)
-    if start_ns is not None:
-        query = query.where(Wheel.time_at_tp_ns >= start_ns - _MARGIN_NS)
-    if end_ns is not None:
-        query = query.where(Wheel.time_at_tp_ns < end_ns + _MARGIN_NS)
-    if direction:
-        query = query.where(Wheel.direction == direction)
+    query = _in_period(select(func.count()).select_from(Wheel), crossing_id=crossing_id, start_ns=start_ns,
+                       end_ns=end_ns, direction=direction)
     n_wheels = session.scalar(query)
     if n_wheels > MAX_INDICATOR_WHEELS:
         raise InvalidRequest(f"the period holds {n_wheels} wheels, more than {MAX_INDICATOR_WHEELS} "
