@@ -11,7 +11,11 @@ from __future__ import annotations
 import base64
 import binascii
 import json
+from datetime import datetime
 from typing import Any
+
+from sqlalchemy import and_, or_
+from sqlalchemy.orm import Session
 
 from service.exceptions import InvalidRequest
 
@@ -49,3 +53,19 @@ def page(rows: list, limit: int, key) -> tuple[list, str | None]:
         return rows, None
     kept = rows[:limit]
     return kept, encode_cursor(*key(kept[-1]))
+
+
+def time_ordered_page(*, session: Session, query, time_column, id_column, limit: int,
+                      cursor: str | None) -> tuple[list, str | None]:
+    """A page of ``query``'s rows ordered by ``time_column`` (a datetime) then ``id_column`` (a string), with the
+    cursor after it: the order and cursor of the lists whose items are kept in the order they were stored."""
+    query = query.order_by(time_column, id_column).limit(limit + 1)
+    if cursor:
+        time_text, after_id = decode_cursor(cursor, str, str)
+        try:
+            after_time = datetime.fromisoformat(time_text)
+        except ValueError:
+            raise InvalidRequest(f"cursor {cursor!r} is not one this API gave (use the 'next' of a page)") from None
+        query = query.where(or_(time_column > after_time, and_(time_column == after_time, id_column > after_id)))
+    rows = list(session.scalars(query))
+    return page(rows, limit, lambda row: (getattr(row, time_column.key).isoformat(), getattr(row, id_column.key)))

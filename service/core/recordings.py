@@ -4,17 +4,16 @@ from __future__ import annotations
 
 import uuid
 from dataclasses import dataclass
-from datetime import datetime
 from typing import Any
 
 from pydantic import ValidationError
-from sqlalchemy import and_, or_, select
+from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, selectinload
 
 from service.core.crossings import get_crossing, register_crossing
 from service.core.jobs import check_queue, create_job
-from service.core.pages import DEFAULT_PASSAGES, decode_cursor, page
+from service.core.pages import DEFAULT_PASSAGES, decode_cursor, page, time_ordered_page
 from service.core.validation import VALIDATORS, ValidatorDied
 from service.db.models import Crossing, Passage, Recording
 from service.db.session import Database
@@ -215,17 +214,9 @@ def recording_out(recording: Recording) -> dict[str, Any]:
 def recordings_page(*, session: Session, crossing_id: str, limit: int, cursor: str | None = None) -> dict[str, Any]:
     """A crossing's recordings, oldest upload first: ``{"items": [recording_out], "next"}``."""
     get_crossing(session=session, crossing_id=crossing_id)
-    query = (select(Recording).where(Recording.crossing_id == crossing_id)
-             .order_by(Recording.uploaded_at, Recording.id).limit(limit + 1))
-    if cursor:
-        uploaded_text, after_id = decode_cursor(cursor, str, str)
-        try:
-            uploaded = datetime.fromisoformat(uploaded_text)
-        except ValueError:
-            raise InvalidRequest(f"cursor {cursor!r} is not one this API gave (use the 'next' of a page)") from None
-        query = query.where(or_(Recording.uploaded_at > uploaded,
-                                and_(Recording.uploaded_at == uploaded, Recording.id > after_id)))
-    rows, after = page(list(session.scalars(query)), limit, lambda r: (r.uploaded_at.isoformat(), r.id))
+    rows, after = time_ordered_page(session=session, query=select(Recording).where(Recording.crossing_id == crossing_id),
+                                    time_column=Recording.uploaded_at, id_column=Recording.id, limit=limit,
+                                    cursor=cursor)
     return {"items": [recording_out(r) for r in rows], "next": after}
 
 

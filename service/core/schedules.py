@@ -16,17 +16,17 @@ from __future__ import annotations
 import hashlib
 import json
 import uuid
-from datetime import datetime, timedelta
+from datetime import timedelta
 from typing import Any
 
 from pydantic import TypeAdapter
-from sqlalchemy import and_, func, or_, select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from service.core.assessments import enqueue_assessment
 from service.core.crossings import crossing_payload, get_crossing, latest_profile
 from service.core.jobs import create_job, recording_paths, simulation_payload
-from service.core.pages import decode_cursor, page
+from service.core.pages import time_ordered_page
 from service.core.periods import ns_to_iso, period_ns
 from service.core.recordings import recordings_in_period
 from service.db.models import Crossing, Job, Passage, Recording, Schedule, utcnow
@@ -81,16 +81,8 @@ def list_schedules(*, session: Session) -> list[Schedule]:
 
 def schedules_page(*, session: Session, limit: int, cursor: str | None = None) -> dict[str, Any]:
     """``{"items": [ScheduleOut], "next"}``, oldest first."""
-    query = select(Schedule).order_by(Schedule.created_at, Schedule.id).limit(limit + 1)
-    if cursor:
-        created_text, after_id = decode_cursor(cursor, str, str)
-        try:
-            created = datetime.fromisoformat(created_text)
-        except ValueError:
-            raise InvalidRequest(f"cursor {cursor!r} is not one this API gave (use the 'next' of a page)") from None
-        query = query.where(or_(Schedule.created_at > created,
-                                and_(Schedule.created_at == created, Schedule.id > after_id)))
-    rows, after = page(list(session.scalars(query)), limit, lambda s: (s.created_at.isoformat(), s.id))
+    rows, after = time_ordered_page(session=session, query=select(Schedule), time_column=Schedule.created_at,
+                                    id_column=Schedule.id, limit=limit, cursor=cursor)
     return {"items": [schedule_out(s) for s in rows], "next": after}
 
 
