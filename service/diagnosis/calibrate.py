@@ -79,10 +79,15 @@ def shape_misfit(measured: WheelFeatures, simulated: WheelFeatures) -> dict:
     return parts
 
 
-def calibrate(baseline: ResponseSet, base: CalibratedCrossing = DEFAULT, max_evaluations: int = 60) -> Calibration:
-    """Fit CALIBRATED to ``baseline`` from a closed-form start (location shift and spread from the impacts)."""
+def calibrate(baseline: ResponseSet, base: CalibratedCrossing = DEFAULT, max_evaluations: int = 60,
+              sensor_noise: SensorNoise | None = None) -> Calibration:
+    """Fit CALIBRATED to ``baseline`` from a closed-form start (location shift and spread from the impacts).
+
+    ``sensor_noise``: the baseline's (``SensorNoise.of(baseline)``, computed here when not given), added to
+    every simulation before it is compared."""
     measured = wheel_features(baseline)
-    sensor_noise = SensorNoise.of(baseline)
+    if sensor_noise is None:
+        sensor_noise = SensorNoise.of(baseline)
     period = Period.of(baseline.speed_kmh, change_edges(baseline), baseline.direction, baseline.sensor_x_m)
     n_evaluations = 0
 

@@ -106,11 +106,12 @@ def diagnose(baseline: ResponseSet, under_test: ResponseSet, crossing_id: str = 
     floor = noise_floor(base_features, baseline.file_index)
     screening = screen(measured, baseline, under_test)
     tell("calibration", 0, 1)
-    calibration = calibrate(baseline, max_evaluations=calibration_evaluations)
+    # each period's simulation carries that period's own sensor noise, so a noisier sensor is no damage
+    baseline_noise = SensorNoise.of(baseline)
+    calibration = calibrate(baseline, max_evaluations=calibration_evaluations, sensor_noise=baseline_noise)
     crossing = calibration.crossing
     base_period = Period.of(baseline.speed_kmh, change_edges(baseline), baseline.direction, baseline.sensor_x_m)
-    # each period's simulation carries that period's own sensor noise, so a noisier sensor is no damage
-    simulated_baseline = wheel_features(simulate(base_period.cases, crossing), SensorNoise.of(baseline))
+    simulated_baseline = wheel_features(simulate(base_period.cases, crossing), baseline_noise)
     crossing_under_test = replace(crossing, profiles_json=_profiles_text(profiles))
     test_period = Period.of(under_test.speed_kmh, edges, under_test.direction, under_test.sensor_x_m)
     context = {"impact_x_m": float(np.median(baseline.impact_x_m)), "lateral_std_mm": crossing.lateral_std_mm,

@@ -30,14 +30,6 @@ OTHER_TRACK = replace(
         "track": {"pad_damping_Ns_per_m": 61e3, "ballast_damping_Ns_per_m": 58e3}}),
 )
 
-# a crossing that differs from the diagnosis' defaults only in what it calibrates (track stiffnesses, contact,
-# crossing mass, the as-built shift, the lateral spread): the regression cases of the effects, where a failure
-# is the pipeline's and not the calibration's reach (the vehicle and damping of OTHER_TRACK are out of it)
-CALIBRATABLE_TRACK = replace(
-    DEFAULT, ballast_stiffness_N_per_m=58e6, pad_stiffness_N_per_m=0.78e9, hertz_factor=0.91,
-    crossing_mass_kg_per_m=158.0, geometry_shift_m=0.009, lateral_mean_mm=0.6, lateral_std_mm=2.7,
-)
-
 QUIET_WINDOWS = 16
 
 

@@ -107,14 +107,13 @@ class ResponseSet:
             own = s.file_index if s.file_index is not None else np.zeros(s.n_wheels, int)
             file_index.append(own + offset)
             offset += int(own.max()) + 1 if own.size else 1
-        quiet = [s.quiet_g for s in sets if s.quiet_g is not None]
-        if quiet:
-            length = min(q.shape[1] for q in quiet)
-            quiet = np.concatenate([q[:, :length] for q in quiet])
+        quiets = [s.quiet_g for s in sets if s.quiet_g is not None]
+        length = min((q.shape[1] for q in quiets), default=0)
+        quiet = np.concatenate([q[:, :length] for q in quiets]) if quiets else None
         return cls(np.concatenate([s.histories_g for s in sets]), np.concatenate([s.impact_x_m for s in sets]),
                    np.concatenate([s.impact_g for s in sets]), np.concatenate([s.speed_kmh for s in sets]),
                    first.sample_rate_hz, first.pre_impact_samples, first.direction, first.crossing_id, first.sensor_x_m,
-                   np.concatenate(file_index), quiet if len(quiet) else None)
+                   np.concatenate(file_index), quiet)
 
 
 def speed_bin_edges(speed_kmh: np.ndarray, max_bins: int = 3, min_wheels_per_bin: int = 8, min_relative_spread: float = 0.08) -> np.ndarray:
