@@ -5,23 +5,14 @@ What is asserted is what the issue asks of every case: no wrong mechanism is nam
 answer none; where a mechanism is named right, its main parameter is within the issue's tolerance. Cases the
 rule declines are reported in docs/diagnosis.md with their figures, not asserted as passes."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
 from service.diagnosis.diagnose import diagnose
 from service.diagnosis.loading import load_directory
 from service.jobs.diagnosis import candidate_executor
-
-ROOT = Path(__file__).resolve().parents[2]
-EXTERNAL = ROOT.parent / "shared" / "data" / "external"
-# the benchmark's verdict and split, loaded by path: benchmarks/ on sys.path would shadow the service package
-# with benchmarks/service.py
-_spec = importlib.util.spec_from_file_location("diagnosis_external", ROOT / "benchmarks" / "diagnosis_external.py")
-benchmark = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(benchmark)
+from tests.diagnosis.external_benchmark import EXTERNAL, benchmark
 
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(not (EXTERNAL / "ext_baseline_facing").is_dir(), reason="no external recordings here")]

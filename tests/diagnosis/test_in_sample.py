@@ -20,8 +20,10 @@ from __future__ import annotations
 import pytest
 
 from service.diagnosis.candidates import SLEEPER_SPACING_M
+from sim.effects import EFFECTS
 from service.diagnosis.diagnose import diagnose
 from service.diagnosis.proof import simulate_period
+from tests.diagnosis.external_benchmark import benchmark
 
 pytestmark = pytest.mark.slow
 
@@ -44,13 +46,12 @@ CASES = {
 
 
 def _recovered(mechanism: str, found: dict, truth: dict) -> bool:
-    """The external proof's rule on each mechanism's main parameter (benchmarks/diagnosis_external.py)."""
+    """The external proof's rule on each mechanism's main parameter (benchmarks/diagnosis_external.py RULES),
+    with the truth in answer.json's terms (a voided run as all its sleepers)."""
     if mechanism == "hanging_sleeper":
-        voided = [truth["sleeper_x_m"] + k * SLEEPER_SPACING_M for k in range(truth["count"])]
-        return min(abs(found["sleeper_x_m"] - x) for x in voided) <= SLEEPER_SPACING_M + 1e-9
-    if mechanism == "wheelset_flexibility":
-        return abs(found["frequency_hz"] / truth["frequency_hz"] - 1) <= 0.15
-    return abs(found["stiffness_ratio"] - truth["stiffness_ratio"]) <= 0.2
+        truth = {"sleepers_x_m": EFFECTS["hanging_sleeper"](**truth).sleepers_x_m(SLEEPER_SPACING_M)}
+    name, rule = benchmark.RULES[mechanism]
+    return rule(found[name], truth)
 
 
 @pytest.mark.parametrize("mechanism", sorted(CASES))

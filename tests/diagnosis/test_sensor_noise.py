@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -11,9 +9,9 @@ from ingest.model import G0_M_PER_S2
 from service.diagnosis.change import WINDOW_S, SensorNoise, wheel_features
 from service.diagnosis.loading import QUIET_MARGIN_S, load_files, quiet_windows
 from service.diagnosis.responses import ResponseSet
+from tests.diagnosis.external_benchmark import EXTERNAL
 
 RATE_HZ = 10_000.0
-EXTERNAL = Path(__file__).resolve().parents[3] / "shared" / "data" / "external"
 
 
 def _decaying_impacts(n_wheels: int, n_samples: int, pre: int) -> np.ndarray:
