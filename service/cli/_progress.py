@@ -11,9 +11,11 @@ from __future__ import annotations
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
 
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+if TYPE_CHECKING:
+    from rich.console import Console
+    from rich.progress import Progress
 
 
 def wanted(args) -> bool:
@@ -65,6 +67,10 @@ def progress_display(enabled: bool, *, console: Console | None = None) -> Iterat
     if not enabled:
         yield Display(None)
         return
+    # rich only when a display is shown: every command module imports this one at `shm` start-up (~0.1 s)
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
     columns = (SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                TimeElapsedColumn())
     with Progress(*columns, console=console or Console(stderr=True)) as progress:
