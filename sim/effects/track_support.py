@@ -34,7 +34,8 @@ class HangingSleeper(Effect):
         if not track.fixed_in_space:
             # a co-running track has no sleeper at a place along the crossing to void
             raise ParameterError("hanging_sleeper needs a track fixed in space (track='rail_beam')")
-        spacing = float(track.parameters.get("sleeper_spacing_m", DEFAULT_SLEEPER_SPACING_M))
+        # a fixed track's spacing is always given: its sleeper positions were placed with it
+        spacing = float(track.parameters["sleeper_spacing_m"])
         gap_m = self.params["gap_mm"] * 1e-3
         for x_m in self.sleepers_x_m(spacing):
             i = int(np.argmin(np.abs(track.sleeper_x_m - x_m)))
