@@ -19,11 +19,12 @@ from __future__ import annotations
 import struct
 
 import numpy as np
+from mcap.opcode import Opcode
 
 _REC_HEAD = struct.Struct("<BQ")
 _HEAD_COLS = np.arange(9, dtype=np.int64)  # a record's opcode and length bytes
 _INDEX_HEAD = struct.Struct("<HI")  # a MessageIndex record's channel id (u16) and entries' byte length (u32)
-_MESSAGE = 0x05  # the MCAP opcode of a message record
+_MESSAGE = int(Opcode.MESSAGE)  # a plain int, as ingest.framing and ingest.batched name it
 
 
 class WalkError(Exception):
