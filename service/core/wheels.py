@@ -7,30 +7,15 @@ same wherever it starts, and wheels stored meanwhile do not shift it).
 
 from __future__ import annotations
 
-import base64
-import binascii
 from typing import Any
 
 from sqlalchemy import and_, or_, select
 from sqlalchemy.orm import Session
 
 from service.core.crossings import get_crossing
+from service.core.pages import decode_cursor, page
 from service.core.periods import ns_to_iso, period_ns
 from service.db.models import Wheel
-from service.exceptions import InvalidRequest
-
-
-def _encode_cursor(time_ns: int, row_id: int) -> str:
-    return base64.urlsafe_b64encode(f"{time_ns}:{row_id}".encode()).decode().rstrip("=")
-
-
-def _decode_cursor(cursor: str) -> tuple[int, int]:
-    try:
-        text = base64.urlsafe_b64decode(cursor + "=" * (-len(cursor) % 4)).decode()
-        time_text, id_text = text.split(":")
-        return int(time_text), int(id_text)
-    except (binascii.Error, UnicodeDecodeError, ValueError):
-        raise InvalidRequest(f"cursor {cursor!r} is not one this API gave (use the 'next' of a page)") from None
 
 
 def crossing_wheels_page(*, session: Session, crossing_id: str, start: str | None, end: str | None,
@@ -48,17 +33,16 @@ def crossing_wheels_page(*, session: Session, crossing_id: str, start: str | Non
     if end_ns is not None:
         query = query.where(Wheel.time_at_tp_ns < end_ns)
     if cursor:
-        after_ns, after_id = _decode_cursor(cursor)
+        after_ns, after_id = decode_cursor(cursor, int, int)
         query = query.where(or_(Wheel.time_at_tp_ns > after_ns,
                                 and_(Wheel.time_at_tp_ns == after_ns, Wheel.id > after_id)))
-    rows = session.scalars(query.order_by(Wheel.time_at_tp_ns, Wheel.id).limit(limit + 1)).all()
-    more = len(rows) > limit
-    rows = rows[:limit]
+    rows, after = page(list(session.scalars(query.order_by(Wheel.time_at_tp_ns, Wheel.id).limit(limit + 1))), limit,
+                       lambda row: (row.time_at_tp_ns, row.id))
     return {
         "crossing_id": crossing_id,
         "from": ns_to_iso(start_ns),
         "to": ns_to_iso(end_ns),
         "items": [{**row.data, "recording_id": row.recording_id, "passage_index": row.passage_index}
                   for row in rows],
-        "next": _encode_cursor(rows[-1].time_at_tp_ns, rows[-1].id) if more and rows else None,
+        "next": after,
     }
