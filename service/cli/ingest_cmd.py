@@ -40,17 +40,21 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "(default: no tables)")
 
 
-def write_tables(results: list, directory: Path, *, parquet: bool) -> list[Path]:
-    """The wheels, passages and per-day indicators of ``results`` as files in ``directory``."""
+def table_rows(results: list) -> dict[str, tuple[list, tuple]]:
+    """The wheels, passages and per-day indicators of ``results``: (rows, columns) per table of TABLES."""
     from ingest.indicators import indicators_per_day
 
     recordings = [(r.file, [p.to_dict() for p in r.passages]) for r in results]
-    tables = {
+    return {
         "wheels": ([row for name, passages in recordings for row in wheel_rows(name, passages)], WHEEL_COLUMNS),
         "passages": ([row for name, passages in recordings for row in passage_rows(name, passages)],
                      PASSAGE_COLUMNS),
         "days": (day_rows(indicators_per_day([w for r in results for w in r.wheels])), DAY_COLUMNS),
     }
+
+
+def write_tables(tables: dict[str, tuple[list, tuple]], directory: Path, *, parquet: bool) -> list[Path]:
+    """The :func:`table_rows` ``tables`` as files in ``directory``."""
     directory.mkdir(parents=True, exist_ok=True)
     written = []
     for name in TABLES:
@@ -86,10 +90,12 @@ def run(args: argparse.Namespace) -> int:
             display.advance(task)
     wheels = [w for r in results for w in r.wheels]
     indicators = compute_indicators(wheels)
-    if args.csv is not None:
-        write_tables(results, args.csv, parquet=False)
-    if args.parquet is not None:
-        write_tables(results, args.parquet, parquet=True)
+    if args.csv is not None or args.parquet is not None:
+        tables = table_rows(results)  # once for both formats
+        if args.csv is not None:
+            write_tables(tables, args.csv, parquet=False)
+        if args.parquet is not None:
+            write_tables(tables, args.parquet, parquet=True)
     if args.json:
         json.dump({"recordings": [r.to_dict() for r in results], "indicators": indicators}, sys.stdout)
         sys.stdout.write("\n")
