@@ -81,11 +81,7 @@ async def upload_recording(
 @router.get("/recordings/{recording_id}", response_model=RecordingOut)
 def get_recording(recording_id: ObjectId, session: ReadSessionDep, _: ViewerDep) -> RecordingOut:
     recording = recordings.get_recording(session=session, recording_id=recording_id)
-    return RecordingOut(
-        id=recording.id, status=recordings.public_status(recording.status), error=recording.error,
-        crossing_id=recording.crossing_id, sha256=recording.sha256, size_bytes=recording.size_bytes,
-        job_id=recording.job_id, uploaded_at=recording.uploaded_at.isoformat(),
-    )
+    return RecordingOut(**recordings.recording_out(recording))
 
 
 @router.get("/recordings/{recording_id}/wheels", response_model=RecordingWheels,
