@@ -58,8 +58,8 @@ def _latest_failed(session: Session, crossing_id: str, payload: dict) -> Job | N
     return next((job for job in jobs if same_inputs(job.payload, payload)), None)
 
 
-def what_exists(session: Session, crossing_id: str, *, with_indicators: bool) -> dict[str, Any]:
-    """The crossing's recordings and wheels as stored (counts; the indicators too with ``with_indicators``).
+def what_exists(session: Session, crossing_id: str) -> dict[str, Any]:
+    """The crossing's recordings and wheels as stored (counts).
 
     ``regular_wheels`` is the largest count of regular unclipped wheels with an impact in one direction
     among the recordings an assessment would use: the assessment takes one direction, so fewer than
@@ -81,16 +81,13 @@ def what_exists(session: Session, crossing_id: str, *, with_indicators: bool) ->
             select(Wheel.direction, func.count()).where(
                 Wheel.recording_id.in_(ids), Wheel.contact == "regular", Wheel.clipped.is_(False),
                 Wheel.impact_g.is_not(None)).group_by(Wheel.direction)).all())
-    exists: dict[str, Any] = {
+    return {
         "recordings": {"assessed": len(ids), "by_status": by_status},
         "wheels": {"n_wheels_all": n_wheels_all, "regular_by_direction": per_direction},
         "regular_wheels": max(per_direction.values(), default=0),
         "needed_wheels": MIN_WHEELS,
         "after_reference_period": reference is not None,
     }
-    if with_indicators:
-        exists["indicators"] = crossing_indicators(session=session, crossing_id=crossing_id, start=None, end=None)
-    return exists
 
 
 def report_state(runtime, crossing_id: str) -> dict[str, Any]:
@@ -101,7 +98,7 @@ def report_state(runtime, crossing_id: str) -> dict[str, Any]:
         stored = stored_report(session, crossing_id, payload)
         if stored is not None:
             return {"status": "done", "report": stored}
-        exists = what_exists(session, crossing_id, with_indicators=False)
+        exists = what_exists(session, crossing_id)
         status = None
         failed = None
         if not payload["recordings"]:
@@ -111,7 +108,7 @@ def report_state(runtime, crossing_id: str) -> dict[str, Any]:
         elif (failed := _latest_failed(session, crossing_id, payload)) is not None:
             status = "failed"
         if status is not None:  # nothing will be computed: show what exists, indicators included
-            exists = what_exists(session, crossing_id, with_indicators=True)
+            exists["indicators"] = crossing_indicators(session=session, crossing_id=crossing_id, start=None, end=None)
         state: dict[str, Any] = {"crossing_id": crossing_id, **exists}
         for job in latest_done_jobs(session=session, crossing_id=crossing_id, kind="assessment", limit=1):
             if job.result:
